@@ -21,3 +21,12 @@ solar_add_gtest(NAME test_learn_alloc
   LIBS solar::learn solar_test_support
   LABELS unit)
 target_compile_definitions(test_learn_alloc PRIVATE EIGEN_RUNTIME_NO_MALLOC)
+
+solar_add_gtest(NAME test_features
+  SOURCES features/test_road_features.cpp
+  LIBS solar::features
+  LABELS unit)
+if(SOLAR_BUILD_TOOLS)
+  target_link_libraries(test_features PRIVATE opencv_imgproc)
+  target_compile_definitions(test_features PRIVATE SOLAR_TEST_OPENCV)
+endif()

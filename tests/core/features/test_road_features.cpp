@@ -1,0 +1,124 @@
+// Road features: area downsampling against an independent reference (and OpenCV's INTER_AREA
+// where OpenCV is built), luma from RGB, the sparse code and the thumbnail.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <random>
+#include <vector>
+
+#include "solar/features/road_features.hpp"
+
+#ifdef SOLAR_TEST_OPENCV
+#include <opencv2/imgproc.hpp>
+#endif
+
+namespace {
+
+using solar::features::ImageView;
+
+// Cell means by integrating the overlap of every pixel with every cell (no spans).
+std::vector<double> reference(const std::vector<std::uint8_t>& img, int w, int h, int top, int cw,
+                              int ch) {
+    std::vector<double> out(static_cast<std::size_t>(cw * ch), 0.0);
+    const double sx = static_cast<double>(w) / cw, sy = static_cast<double>(h - top) / ch;
+    for (int cy = 0; cy < ch; ++cy)
+        for (int cx = 0; cx < cw; ++cx) {
+            double sum = 0;
+            for (int y = 0; y < h - top; ++y)
+                for (int x = 0; x < w; ++x) {
+                    const double ox = std::max(
+                        0.0, std::min(x + 1.0, (cx + 1) * sx) - std::max(x + 0.0, cx * sx));
+                    const double oy = std::max(
+                        0.0, std::min(y + 1.0, (cy + 1) * sy) - std::max(y + 0.0, cy * sy));
+                    sum += ox * oy * img[static_cast<std::size_t>((y + top) * w + x)];
+                }
+            out[static_cast<std::size_t>(cy * cw + cx)] = sum / (sx * sy);
+        }
+    return out;
+}
+
+std::vector<std::uint8_t> noise_image(int w, int h, unsigned seed) {
+    std::mt19937 rng(seed);
+    std::uniform_int_distribution<int> d(0, 255);
+    std::vector<std::uint8_t> img(static_cast<std::size_t>(w * h));
+    for (auto& p : img) p = static_cast<std::uint8_t>(d(rng));
+    return img;
+}
+
+TEST(AreaDownsample, MatchesOverlapIntegrationForFractionalRatios) {
+    const int w = 160, h = 120, top = 57;  // 63 rows into 16: 3.94 rows per cell
+    const auto img = noise_image(w, h, 3);
+    solar::features::Grid<32, 16> grid{};
+    ASSERT_TRUE((solar::features::area_downsample<32, 16>({img.data(), w, h, w, 1}, top, grid)));
+    const auto ref = reference(img, w, h, top, 32, 16);
+    for (std::size_t i = 0; i < grid.size(); ++i) EXPECT_NEAR(grid[i], ref[i], 1e-3) << i;
+}
+
+TEST(AreaDownsample, UniformStaysUniformAndStrideIsHonoured) {
+    const int w = 50, h = 30, stride = 64;
+    std::vector<std::uint8_t> img(static_cast<std::size_t>(stride * h), 0);
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) img[static_cast<std::size_t>(y * stride + x)] = 77;
+    solar::features::Grid<8, 4> grid{};
+    ASSERT_TRUE((solar::features::area_downsample<8, 4>({img.data(), w, h, stride, 1}, 3, grid)));
+    for (const float v : grid) EXPECT_NEAR(v, 77.f, 1e-3);
+}
+
+TEST(AreaDownsample, RgbIsConvertedToLuma) {
+    const int w = 16, h = 8;
+    std::vector<std::uint8_t> rgb(static_cast<std::size_t>(w * h * 3));
+    for (std::size_t i = 0; i < rgb.size(); i += 3) rgb[i] = 200, rgb[i + 1] = 100, rgb[i + 2] = 50;
+    solar::features::Grid<4, 2> grid{};
+    ASSERT_TRUE((solar::features::area_downsample<4, 2>({rgb.data(), w, h, w * 3, 3}, 0, grid)));
+    for (const float v : grid) EXPECT_NEAR(v, 0.299f * 200 + 0.587f * 100 + 0.114f * 50, 1e-3);
+}
+
+TEST(AreaDownsample, RefusesUnusableImages) {
+    std::vector<std::uint8_t> img(100, 0);
+    solar::features::Grid<8, 4> grid{};
+    grid.fill(-1.f);
+    EXPECT_FALSE((solar::features::area_downsample<8, 4>({nullptr, 10, 10, 10, 1}, 0, grid)));
+    EXPECT_FALSE((solar::features::area_downsample<8, 4>({img.data(), 10, 10, 10, 1}, 8, grid)));
+    EXPECT_FALSE((solar::features::area_downsample<8, 4>({img.data(), 5, 10, 5, 1}, 0, grid)));
+    EXPECT_FALSE((solar::features::area_downsample<8, 4>({img.data(), 10, 10, 5, 1}, 0, grid)));
+    EXPECT_EQ(grid[0], -1.f);
+}
+
+TEST(RoadFeatures, ThreeActiveChannelsPerCellAndThumbnailIsTheHalfGrid) {
+    const int w = 160, h = 120;
+    const auto img = noise_image(w, h, 9);
+    solar::features::RoadFeatures<32, 16, 7> f;
+    ASSERT_TRUE(f.compute({img.data(), w, h, w, 1}, 40));
+    EXPECT_TRUE(f.input.valid);
+    EXPECT_LE(f.input.count, 3 * 32 * 16);
+    EXPECT_GE(f.input.count, 2 * 32 * 16);  // a value on a channel centre has only 2 non-zero
+    for (int e = 0; e < f.input.count; ++e) {
+        const auto j = f.input.index[static_cast<std::size_t>(e)];
+        EXPECT_GE(j, 0);
+        EXPECT_LT(j, 32 * 16 * 7);
+    }
+    const auto ref = reference(img, w, h, 40, 16, 8);
+    for (int i = 0; i < 16 * 8; ++i)
+        EXPECT_NEAR(f.thumb(i), ref[static_cast<std::size_t>(i)] / 255.0, 1e-5) << i;
+    EXPECT_EQ(f.thumb(16 * 8), 1.f);
+    EXPECT_FALSE(f.compute({img.data(), w, h, w, 1}, 110));
+    EXPECT_FALSE(f.input.valid);
+}
+
+#ifdef SOLAR_TEST_OPENCV
+TEST(AreaDownsample, AgreesWithOpenCvInterArea) {
+    const int w = 160, h = 120, top = 61;
+    auto img = noise_image(w, h, 5);
+    const cv::Mat m(h, w, CV_8UC1, img.data());
+    cv::Mat small;
+    cv::resize(m.rowRange(top, h), small, {32, 16}, 0, 0, cv::INTER_AREA);
+    solar::features::Grid<32, 16> grid{};
+    ASSERT_TRUE((solar::features::area_downsample<32, 16>({img.data(), w, h, w, 1}, top, grid)));
+    for (int i = 0; i < 32 * 16; ++i)  // OpenCV rounds to 8 bits
+        EXPECT_NEAR(grid[static_cast<std::size_t>(i)], small.data[i], 0.51) << i;
+}
+#endif
+
+}  // namespace
