@@ -189,4 +189,19 @@ bool write_png(const std::string& path, const cv::Mat& image) {
     return false;
 }
 
+cv::Mat heat_map(const cv::Mat& values, const std::string& title, int width, int height) {
+    double vmax = 0;
+    cv::minMaxLoc(values, nullptr, &vmax);
+    cv::Mat grey, heat, big;
+    values.convertTo(grey, CV_8U, vmax > 0 ? 255.0 / vmax : 0.0);
+    cv::applyColorMap(grey, heat, cv::COLORMAP_VIRIDIS);
+    cv::resize(heat, big, {width, height}, 0, 0,
+               values.cols > width ? cv::INTER_AREA : cv::INTER_NEAREST);
+    cv::Mat canvas(height + 60, width + 20, CV_8UC3, cv::Scalar::all(255));
+    big.copyTo(canvas(cv::Rect(10, 40, width, height)));
+    cv::putText(canvas, fmt::format("{}, max {:.3g}", title, vmax), {10, 26},
+                cv::FONT_HERSHEY_SIMPLEX, 0.55, {0, 0, 0}, 1, cv::LINE_AA);
+    return canvas;
+}
+
 }  // namespace solar::plot

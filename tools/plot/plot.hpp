@@ -33,6 +33,11 @@ struct Panel {
 [[nodiscard]] cv::Mat render(const std::vector<Panel>& panels, int panel_w = 1000,
                              int panel_h = 420, int columns = 1);
 
+// A matrix (CV_64F, rows x columns) as a heat map (viridis, 0 .. its maximum) with a title,
+// stretched or shrunk to about width x height pixels.
+[[nodiscard]] cv::Mat heat_map(const cv::Mat& values, const std::string& title, int width,
+                               int height);
+
 // Writes the image as PNG; returns false (and says why on stderr) if it cannot.
 bool write_png(const std::string& path, const cv::Mat& image);
 

@@ -569,22 +569,13 @@ int run_learner_show(const std::string& path, const std::string& out, const std:
             }
             c.at<double>(k, j) = std::pow(std::max(0.0, d * info.scale), 1.0 / info.params.q);
         }
-    double cmax = 0;
-    cv::minMaxLoc(c, nullptr, &cmax);
-    cv::Mat grey, heat, big;
-    c.convertTo(grey, CV_8U, cmax > 0 ? 255.0 / cmax : 0.0);
-    cv::applyColorMap(grey, heat, cv::COLORMAP_VIRIDIS);
     const int width = std::min(1600, std::max(900, m_in * 4));
     const int height = std::min(800, std::max(200, k_out * 12));
-    cv::resize(heat, big, {width, height}, 0, 0, m_in > width ? cv::INTER_AREA : cv::INTER_NEAREST);
-    cv::Mat canvas(height + 60, width + 20, CV_8UC3, cv::Scalar::all(255));
-    big.copyTo(canvas(cv::Rect(10, 40, width, height)));
-    cv::putText(
-        canvas,
-        fmt::format(
-            "linkage C: {} output channels (rows) x {} input channels (columns), max {:.3g}", k_out,
-            m_in, cmax),
-        {10, 26}, cv::FONT_HERSHEY_SIMPLEX, 0.55, {0, 0, 0}, 1, cv::LINE_AA);
+    const cv::Mat canvas = plot::heat_map(
+        c,
+        fmt::format("linkage C: {} output channels (rows) x {} input channels (columns)", k_out,
+                    m_in),
+        width, height);
     if (!plot::write_png(out + "/linkage.png", canvas)) return 2;
 
     std::vector<std::pair<int, double>> active;

@@ -290,6 +290,7 @@ Scenario parse(const json& j, const std::string& base_dir) {
         ts.steer_noise_rad = t.value("steer_noise_rad", ts.steer_noise_rad);
         ts.follow_m = t.value("follow_m", ts.follow_m);
         ts.follow_band_m = t.value("follow_band_m", ts.follow_band_m);
+        ts.hand_over_s = t.value("hand_over_s", ts.hand_over_s);
         if (t.contains("route") && t.at("route").is_array())
             ts.route = t.at("route").get<std::vector<std::string>>();
         if (ts.mode == TeacherSpec::Mode::kFollow && !sc.person)

@@ -80,6 +80,12 @@ void Simulation::set_servo(hal::Channel c, hal::PulseUs p) {
     car_.command(pending_steer_, pending_speed_);
 }
 
+void Simulation::charge_step_cost() {
+    if (step_cost_ns_ <= 0 || charged_seq_ == frame_seq_) return;
+    charged_seq_ = frame_seq_;
+    advance_to(now_ns_ + step_cost_ns_);
+}
+
 void Simulation::render_view(std::uint8_t* out, bool rgb) const {
     renderer_.render(*ground_, car_.camera_pose(), uprights_, light(),
                      frame_seq_ + sc_.seed * 1000003ULL, rgb, out);
@@ -116,6 +122,7 @@ void Simulation::on_frame() {
     }
     teacher_.update(t, car_, who ? &*who : nullptr);
     rc_ = teacher_.rc(now_ns_);
+    if (rc_lost_) rc_.valid = false;
 
     // Metrics, sampled per frame.
     const Pose2 c = car_.centre_pose();

@@ -83,7 +83,8 @@ Teacher::Teacher(const Scenario& sc, const Vehicle& car, std::uint64_t seed)
     const auto n =
         static_cast<std::size_t>(std::max(1L, std::lround(spec_.reaction_s * sc.camera.fps)));
     delay_.assign(n, DriveCommand{});
-    active_ = spec_.mode != TeacherSpec::Mode::kSafety;
+    safety_ = spec_.mode == TeacherSpec::Mode::kSafety;
+    active_ = !safety_;
     decided_.reserve(4096);
 }
 
@@ -232,20 +233,15 @@ void Teacher::update(double t_s, const Vehicle& car, const std::array<double, 2>
                              ? follow_command(car, *person)
                              : lane_command(car);
 
-    if (spec_.mode == TeacherSpec::Mode::kSafety) {
-        // Watch the car; take over before a wheel leaves the road, hand back once calm.
-        const VehicleState& st = car.state();
-        const RoadPoint p = sc_.roads.nearest(st.pose.x_m, st.pose.y_m);
-        const double half =
-            p.road >= 0 ? sc_.roads.roads[static_cast<std::size_t>(p.road)].width_m / 2 : 1;
-        const double herr = wrap_angle(st.pose.heading_rad - p.heading_rad);
-        const double predicted = std::abs(p.offset_m + std::sin(herr) * st.speed_mps * 0.4);
-        if (!intervening_ && predicted + sc_.car.width_m / 2 > half - 0.03) {
+    if (spec_.hand_over_s >= 0 && t_s >= spec_.hand_over_s) safety_ = true;
+    if (safety_) {
+        // Watch the car; take over before it gets into trouble, hand back once calm.
+        if (!intervening_ && in_danger(car, person)) {
             intervening_ = true;
             ++interventions_;
             calm_s_ = 0;
         } else if (intervening_) {
-            calm_s_ = (std::abs(p.offset_m) < 0.1 && std::abs(herr) < 0.15) ? calm_s_ + dt : 0;
+            calm_s_ = calm(car, person) ? calm_s_ + dt : 0;
             if (calm_s_ > 1.0) intervening_ = false;
         }
         active_ = intervening_;
@@ -265,10 +261,57 @@ void Teacher::update(double t_s, const Vehicle& car, const std::array<double, 2>
     out_ = c;
 }
 
+bool Teacher::in_danger(const Vehicle& car, const std::array<double, 2>* person) const {
+    const VehicleState& st = car.state();
+    if (spec_.mode == TeacherSpec::Mode::kFollow) {
+        if (!person) return false;
+        const Pose2 cam = car.centre_pose();
+        const double dist = std::hypot((*person)[0] - cam.x_m, (*person)[1] - cam.y_m);
+        const double bearing =
+            wrap_angle(std::atan2((*person)[1] - st.pose.y_m, (*person)[0] - st.pose.x_m) -
+                       st.pose.heading_rad);
+        return dist < spec_.follow_m - 0.9 || dist > spec_.follow_m + 2.0 ||
+               std::abs(bearing) > 0.9;
+    }
+    const RoadPoint p = sc_.roads.nearest(st.pose.x_m, st.pose.y_m);
+    const double half =
+        p.road >= 0 ? sc_.roads.roads[static_cast<std::size_t>(p.road)].width_m / 2 : 1;
+    const double herr = wrap_angle(st.pose.heading_rad - p.heading_rad);
+    const double predicted = std::abs(p.offset_m + std::sin(herr) * st.speed_mps * 0.4);
+    if (predicted + sc_.car.width_m / 2 > half - 0.03) return true;
+    // An obstacle where the car will be 0.4 s from now.
+    const double ax = st.pose.x_m + std::cos(st.pose.heading_rad) * st.speed_mps * 0.4;
+    const double ay = st.pose.y_m + std::sin(st.pose.heading_rad) * st.speed_mps * 0.4;
+    for (const Obstacle& o : sc_.obstacles)
+        if (t_s_ >= o.appear_s &&
+            std::hypot(o.x_m - ax, o.y_m - ay) < o.radius_m + sc_.car.width_m / 2 + 0.05)
+            return true;
+    return false;
+}
+
+bool Teacher::calm(const Vehicle& car, const std::array<double, 2>* person) const {
+    const VehicleState& st = car.state();
+    if (spec_.mode == TeacherSpec::Mode::kFollow) {
+        if (!person) return true;
+        const Pose2 cam = car.centre_pose();
+        const double dist = std::hypot((*person)[0] - cam.x_m, (*person)[1] - cam.y_m);
+        const double bearing =
+            wrap_angle(std::atan2((*person)[1] - st.pose.y_m, (*person)[0] - st.pose.x_m) -
+                       st.pose.heading_rad);
+        return std::abs(dist - spec_.follow_m) < spec_.follow_band_m && std::abs(bearing) < 0.2;
+    }
+    const RoadPoint p = sc_.roads.nearest(st.pose.x_m, st.pose.y_m);
+    const double herr = wrap_angle(st.pose.heading_rad - p.heading_rad);
+    return std::abs(p.offset_m) < 0.1 && std::abs(herr) < 0.15;
+}
+
 hal::RcSample Teacher::rc(hal::StampNs stamp_ns) const {
     hal::RcSample s;
     const hal::PulseCalibration cal = stick_calibration();
     for (auto& p : s.pulse) p = cal.centre;
+    if (spec_.hand_over_s >= 0) {  // the mode switch, channel 2
+        s.pulse[2].us = t_s_ < 0.3 ? 1000 : (t_s_ < spec_.hand_over_s ? 1500 : 2000);
+    }
     if (active_) {
         s.pulse[0] = cal.from_normalised(out_.steer_rad / sc_.car.steer_limit_rad);
         s.pulse[1] = cal.from_normalised(out_.speed_mps / sc_.car.max_speed_mps);

@@ -63,6 +63,7 @@ public:
     explicit SimServo(Simulation& sim) noexcept : sim_(sim) {}
     hal::Status write(hal::Channel c, hal::PulseUs p) noexcept {
         if (hal::index(c) >= hal::kServoChannels) return hal::Status::kInvalidArgument;
+        sim_.charge_step_cost();
         sim_.set_servo(c, sim_.servo_calibration(c).clamp(p));
         return hal::Status::kOk;
     }

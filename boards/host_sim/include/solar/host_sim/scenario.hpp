@@ -91,6 +91,11 @@ struct TeacherSpec {
     std::vector<std::string> route;  // labels taken at successive forks; empty = random
     double follow_m = 1.5;           // person following distance
     double follow_band_m = 0.5;
+    // Teach, then hand over (< 0: never): the mode switch starts at "disarmed", moves to
+    // "teach" after 0.3 s and to "auto" at hand_over_s; from then on the teacher is the
+    // safety driver (it takes over when the car is about to leave the road, hit an obstacle
+    // or lose the person, and hands back once calm).
+    double hand_over_s = -1;
 };
 
 struct Event {

@@ -68,6 +68,17 @@ public:
     [[nodiscard]] hal::StampNs frame_stamp_ns() const { return frame_stamp_ns_; }
     // Stops delivering frames (a dead camera), for failsafe tests.
     void set_camera_stalled(bool stalled) { camera_stalled_ = stalled; }
+    // The transmitter out of range: RC samples are marked invalid (failsafe tests).
+    void set_rc_lost(bool lost) { rc_lost_ = lost; }
+    // Simulated computing time of one loop step: the first servo write after each frame
+    // comes this late (0 = instant). For loop-overrun tests.
+    void set_step_cost_ns(hal::StampNs cost_ns) { step_cost_ns_ = cost_ns; }
+    // Called by the servo: spends the step cost once per frame.
+    void charge_step_cost();
+    // Forks the car has passed so far (cheap; metrics() has the details).
+    [[nodiscard]] std::size_t forks_passed() const { return tracker_.branches().size(); }
+    [[nodiscard]] int laps() const { return tracker_.laps(); }
+    [[nodiscard]] Teacher& teacher() { return teacher_; }
 
     [[nodiscard]] Metrics metrics() const;
     [[nodiscard]] const Scenario& scenario() const { return sc_; }
@@ -104,6 +115,9 @@ private:
     std::uint64_t frame_seq_ = 0;
     hal::StampNs frame_stamp_ns_ = 0;
     bool camera_stalled_ = false;
+    bool rc_lost_ = false;
+    hal::StampNs step_cost_ns_ = 0;
+    std::uint64_t charged_seq_ = 0;
     std::vector<Upright> uprights_;
     std::vector<Pose2> path_;
     double lighting_gain_ = 1.0;

@@ -57,6 +57,8 @@ public:
     // Labels the teacher decided at successive forks (its plan, as executed).
     [[nodiscard]] const std::vector<std::string>& decided() const { return decided_; }
     [[nodiscard]] bool intervening() const { return intervening_; }
+    // True once the teacher watches instead of driving (safety mode, or after hand-over).
+    [[nodiscard]] bool watching() const { return safety_; }
     [[nodiscard]] int interventions() const { return interventions_; }
     [[nodiscard]] DriveCommand last_command() const { return out_; }
     // The calibrations the sticks are expressed in (also the sim servo's).
@@ -66,6 +68,9 @@ private:
     DriveCommand lane_command(const Vehicle& car);
     DriveCommand follow_command(const Vehicle& car, const std::array<double, 2>& person) const;
     std::string choose_branch(const Road& fork);
+    // Whether the car needs the safety driver now (and, when intervening, whether it is calm).
+    [[nodiscard]] bool in_danger(const Vehicle& car, const std::array<double, 2>* person) const;
+    [[nodiscard]] bool calm(const Vehicle& car, const std::array<double, 2>* person) const;
     double obstacle_offset(double path_s_m, double car_path_s_m);
 
     const Scenario& sc_;
@@ -88,7 +93,8 @@ private:
     std::size_t delay_head_ = 0;
     double noise_ = 0;  // Ornstein-Uhlenbeck steering noise
     DriveCommand out_;
-    bool active_ = true;  // sticks drive the car (false: safety driver watching)
+    bool active_ = true;   // sticks drive the car (false: safety driver watching)
+    bool safety_ = false;  // the teacher is the safety driver
     bool intervening_ = false;
     int interventions_ = 0;
     double calm_s_ = 0;

@@ -1,0 +1,49 @@
+// The drive app's compile-time configuration: image features, channel counts, learner types
+// and their parameters. The whole learner is `sizeof(drive::Brain)` (see brain.hpp).
+#pragma once
+
+#include "solar/channels/channels.hpp"
+#include "solar/features/road_features.hpp"
+#include "solar/learn/learn.hpp"
+
+namespace solar::drive::config {
+
+using Scalar = float;
+
+// Features: the road below the horizon as a 32 x 16 grid, each cell coded in 7 channels;
+// the local regressions read its 16 x 8 thumbnail (ALGORITHMS.md 5; measured in
+// `solar experiment steer`).
+inline constexpr int kGridW = 32, kGridH = 16, kPixelChannels = 7;
+using Features = features::RoadFeatures<kGridW, kGridH, kPixelChannels>;
+inline constexpr int kInputs = Features::kInputs;
+inline constexpr int kRowsBelowHorizon = 2;  // the region starts this far below the horizon
+
+// Outputs: steering over the normalised stick range -1..1 (1 = full left), throttle 0..1.
+inline constexpr int kSteerChannels = 15;
+inline constexpr int kThrottleChannels = 9;
+inline constexpr int kModes = 3;  // modes decoded per prediction (e.g. the two fork branches)
+using SteerLayout = channels::LinearLayout<Scalar, kSteerChannels>;
+using ThrottleLayout = channels::LinearLayout<Scalar, kThrottleChannels>;
+inline constexpr Scalar kSteerLo = -1, kSteerHi = 1, kThrottleLo = 0, kThrottleHi = 1;
+
+using SteerLearner = learn::QHebb<kInputs, kSteerChannels, Scalar>;
+using ThrottleLearner = learn::QHebb<kInputs, kThrottleChannels, Scalar>;
+using SteerRegression = learn::LocalRegression<kSteerChannels, Features::kRegressors, Scalar>;
+
+// qHebb: q 4 keeps the modes apart; gamma 0.002 remembers about 500 frames (17 s at 30 fps)
+// per linkage element; KL weighting lets the road's edges outvote the uniform grass.
+[[nodiscard]] constexpr learn::Params learner_params() noexcept {
+    learn::Params p;
+    p.q = 4;
+    p.gamma = 0.002;
+    p.gamma_positive = 0.01;
+    p.gamma_negative = 0.02;
+    p.weighting = learn::Weighting::kDivergence;
+    p.match_low = 0.3;
+    p.coherence_low = 0.3;
+    return p;
+}
+inline constexpr Scalar kRegressionForgetting = 1;      // RLS: never forgets
+inline constexpr Scalar kRegressionPriorVariance = 10;  // initial P = 10 I
+
+}  // namespace solar::drive::config

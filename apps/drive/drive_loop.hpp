@@ -1,0 +1,407 @@
+// The road follower's control loop, written once for any board: camera frame -> features ->
+// qHebb prediction (route prior, local regression, self-assessment) -> mode and safety rules
+// -> clamped, rate-limited servo outputs; lessons from the person's sticks; CAN commands in,
+// telemetry out; the model saved periodically and on disarm. No heap, no exceptions.
+#pragma once
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <optional>
+#include <span>
+
+#include "drive/brain.hpp"
+#include "drive/can_protocol.hpp"
+#include "drive/config.hpp"
+#include "drive/modes.hpp"
+#include "solar/hal/interfaces.hpp"
+
+namespace solar::drive {
+
+// What differs per car and per run (the board description plus overrides), with defaults.
+struct Settings {
+    SafetyConfig safety;
+    int roi_top_row = 0;             // first image row of the road region (below the horizon)
+    double steer_limit_rad = 0.4;    // what a full steering command means
+    double max_speed_mps = 3.0;      // what full throttle means
+    hal::PulseCalibration rc_steer;  // the transmitter's sticks as the RC input reports them
+    hal::PulseCalibration rc_throttle;
+    double steer_rate_per_s = 6.0;     // normalised steering change per second (lock to lock 1/3 s)
+    double throttle_rise_per_s = 2.0;  // throttle may rise this fast; it falls at once
+    double cautious_throttle = 0.6;    // throttle factor while supervision is needed
+    int low_confidence_frames = 3;     // consecutive unsure frames that raise the flag
+    int confident_frames = 10;         // consecutive sure frames that clear it
+    hal::StampNs save_period_ns = 30 * hal::kNsPerS;  // while armed and learning
+    double prior_softness = 0.15;  // of the route prior's side preference (stick units)
+};
+
+// Everything one loop step decided, for telemetry, logs and reports.
+struct StepRecord {
+    hal::StampNs stamp_ns = 0;
+    hal::StampNs step_ns = 0;  // computing time of this step
+    bool have_frame = false;
+    std::uint64_t frame_sequence = 0;
+    Mode mode = Mode::kDisarmed;
+    FailsafeCause cause = FailsafeCause::kNone;
+    bool lesson = false;
+    float stick_steer = 0, stick_throttle = 0;  // the person's sticks, -1..1
+    float out_steer = 0, out_throttle = 0;      // what went to the servos, normalised
+    bool predicted = false;                     // the learner had a mode to offer
+    float pred_steer = 0;                       // the learner's steering (chosen mode, refined)
+    float pred_steer_assoc = 0;  // ... the chosen mode's own value before the regression
+    float pred_throttle = 0;
+    float evidence = 0, coherence = 0, match = 0;
+    int n_modes = 0;
+    std::array<float, config::kModes> mode_steer{};
+    std::array<float, config::kModes> mode_evidence{};
+    int chosen_mode = -1;
+    can::RoutePrior route = can::RoutePrior::kNone;
+    bool needs_supervision = false;
+    bool saved = false;
+};
+
+struct LoopCounters {
+    std::uint64_t steps = 0, frames = 0, lessons = 0, rejected_lessons = 0, reinforcements = 0;
+    std::uint64_t saves = 0, save_failures = 0, can_tx_failures = 0, can_rx_frames = 0;
+    std::uint64_t rc_bridge_frames = 0, can_echoes = 0;
+};
+
+struct BootReport {
+    ModelReport steer, throttle;
+};
+
+// `Devices` is the board's bundle of device objects (camera, servo, rc, can, clock, storage,
+// watchdog). The loop borrows them and the Brain; it owns only small state.
+template <hal::Board B, class Devices = typename B::Devices>
+class DriveLoop {
+public:
+    static constexpr std::size_t kMaxCanPerStep = 16;
+
+    DriveLoop(Devices& d, Brain& brain, const Settings& s) noexcept
+        : d_(d),
+          b_(brain),
+          s_(s),
+          modes_(s.safety),
+          steer_enc_(config::SteerLayout(config::kSteerLo, config::kSteerHi)),
+          throttle_enc_(config::ThrottleLayout(config::kThrottleLo, config::kThrottleHi)) {}
+
+    // Start-up: the transmit whitelist, the models from storage. No receive filters: every
+    // frame reaches the checked receiver, so unknown ones are counted, not silently filtered.
+    BootReport boot() noexcept {
+        static constexpr std::array<std::uint32_t, 2> kTx{can::kIdTelemetry, can::kIdStatus};
+        (void)d_.can.set_filters({});
+        if constexpr (requires { d_.can.set_tx_whitelist(std::span<const std::uint32_t>{}); })
+            (void)d_.can.set_tx_whitelist(kTx);
+        BootReport r;
+        r.steer =
+            load_model_file(d_.storage, kSteerModelName, b_.steer, b_.steer_scratch, b_.buffer);
+        if (r.steer.state != ModelState::kLoaded) b_.steer.reset(config::learner_params());
+        r.throttle = load_model_file(d_.storage, kThrottleModelName, b_.throttle,
+                                     b_.throttle_scratch, b_.buffer);
+        if (r.throttle.state != ModelState::kLoaded) b_.throttle.reset(config::learner_params());
+        boot_ns_ = d_.clock.now_ns();
+        last_frame_ns_ = boot_ns_;
+        last_save_ns_ = boot_ns_;
+        return r;
+    }
+
+    // One step: waits for the next frame (at most one frame period), then decides.
+    StepRecord step() noexcept {
+        const hal::StampNs deadline_ns = d_.clock.now_ns() + s_.safety.frame_period_ns;
+        frame_ = d_.camera.wait_latest(deadline_ns);
+        const hal::StampNs t0 = d_.clock.now_ns();
+        d_.watchdog.kick();
+        StepRecord r;
+        r.stamp_ns = t0;
+        if (frame_) {
+            r.have_frame = true;
+            r.frame_sequence = frame_->sequence;
+            last_frame_ns_ = frame_->stamp_ns;
+            ++counters_.frames;
+        }
+
+        Inputs in;
+        in.now_ns = t0;
+        const hal::RcSample rc = d_.rc.latest();
+        in.stick_steer = s_.rc_steer.to_normalised(rc.pulse[0]);
+        in.stick_throttle = s_.rc_throttle.to_normalised(rc.pulse[1]);
+        const std::size_t mode_ch = d_.rc.mode_channel();
+        in.mode_switch = switch_position(rc.pulse[mode_ch < rc.pulse.size() ? mode_ch : 0]);
+        in.rc_valid = rc.valid;
+        in.rc_stamp_ns = rc.stamp_ns;
+        in.frame_stamp_ns = last_frame_ns_;
+        in.last_step_ns = last_step_ns_;
+        receive_can(in, t0);
+        if (in.command) {
+            route_ = in.command->route;
+            speed_limit_mps_ = in.command->speed_limit_mps;
+        }
+        r.route = route_;
+        r.stick_steer = static_cast<float>(in.stick_steer);
+        r.stick_throttle = static_cast<float>(in.stick_throttle);
+
+        const bool was_armed = modes_.armed();
+        r.mode = modes_.step(in);
+        r.cause = modes_.cause();
+        const Authority a = modes_.authority(in);
+
+        const bool features_ok = frame_ && b_.features.compute(view(*frame_), s_.roi_top_row);
+        if (features_ok) predict(r);
+        update_confidence(r);
+
+        // Outputs.
+        double steer = 0, throttle = 0;
+        if (!a.neutral) {
+            if (a.person_steers)
+                steer = in.stick_steer;
+            else if (a.learner_steers && r.predicted)
+                steer = r.pred_steer;
+            if (a.person_throttles)
+                throttle = in.stick_throttle;
+            else if (a.learner_throttles && r.predicted)
+                throttle = static_cast<double>(r.pred_throttle) *
+                           (r.needs_supervision ? s_.cautious_throttle : 1.0);
+            if (a.learner_throttles && speed_limit_mps_ > 0)
+                throttle = std::min(throttle, speed_limit_mps_ / s_.max_speed_mps);
+            if (a.learner_steers && !r.predicted) throttle = 0;  // nothing to steer by: stop
+        }
+        apply_outputs(steer, throttle, a.neutral, t0, r);
+
+        // Learning: the person's own commands are the lesson.
+        if (a.lesson && features_ok) learn(in, r);
+        if (in.command && in.command->feedback != can::Feedback::kNone && features_ok &&
+            r.predicted) {
+            const auto act = learn::output_from<config::Scalar, config::kSteerChannels>(
+                steer_enc_.encode(static_cast<float>(r.out_steer)));
+            if (b_.steer.reinforce(b_.features.input, act,
+                                   in.command->feedback == can::Feedback::kGood) ==
+                learn::Result::kOk)
+                ++counters_.reinforcements;
+            dirty_ = true;
+        }
+
+        // Persistence: periodically while armed, and when the car is disarmed.
+        const bool disarmed_now = was_armed && !modes_.armed();
+        if (dirty_ && (disarmed_now || (modes_.armed() && t0 - last_save_ns_ >= s_.save_period_ns)))
+            r.saved = save(t0);
+
+        send_telemetry(r);
+        const hal::StampNs t1 = d_.clock.now_ns();
+        last_step_ns_ = t1 - t0;
+        r.step_ns = last_step_ns_;
+        ++counters_.steps;
+        return r;
+    }
+
+    // Saves both models now (e.g. at shutdown). True if both were written.
+    bool save(hal::StampNs now_ns) noexcept {
+        last_save_ns_ = now_ns;
+        const bool ok =
+            save_model_file(d_.storage, kSteerModelName, b_.steer, b_.buffer) == hal::Status::kOk &&
+            save_model_file(d_.storage, kThrottleModelName, b_.throttle, b_.buffer) ==
+                hal::Status::kOk;
+        if (ok) {
+            ++counters_.saves;
+            dirty_ = false;
+        } else {
+            ++counters_.save_failures;
+        }
+        return ok;
+    }
+
+    [[nodiscard]] const std::optional<hal::Frame>& frame() const noexcept { return frame_; }
+    [[nodiscard]] const LoopCounters& counters() const noexcept { return counters_; }
+    [[nodiscard]] const can::RxCounters& can_counters() const noexcept {
+        return receiver_.counters();
+    }
+    [[nodiscard]] const ModeMachine& modes() const noexcept { return modes_; }
+    [[nodiscard]] const Brain& brain() const noexcept { return b_; }
+    // CAN frames this step received (accepted or not) and sent, for candump logs.
+    [[nodiscard]] std::span<const hal::CanFrame> can_received() const noexcept {
+        return {rx_.data(), n_rx_};
+    }
+    [[nodiscard]] std::span<const hal::CanFrame> can_sent() const noexcept {
+        return {tx_.data(), n_tx_};
+    }
+
+private:
+    [[nodiscard]] static features::ImageView view(const hal::Frame& f) noexcept {
+        return {f.data, f.width, f.height, f.stride_bytes,
+                f.format == hal::PixelFormat::kLuma8 ? 1 : 3};
+    }
+
+    void receive_can(Inputs& in, hal::StampNs now_ns) noexcept {
+        n_rx_ = 0;
+        hal::CanFrame f;
+        while (n_rx_ < kMaxCanPerStep && d_.can.receive(f, 0) == hal::Status::kOk) {
+            if (!f.extended && (f.id == can::kIdTelemetry || f.id == can::kIdStatus)) {
+                ++counters_.can_echoes;  // our own transmission, looped back by the bus
+                continue;
+            }
+            rx_[n_rx_++] = f;
+            ++counters_.can_rx_frames;
+            can::Command c;
+            switch (receiver_.accept(f, c)) {
+                case can::Receiver::Kind::kCommand:
+                    in.command = c;
+                    break;
+                case can::Receiver::Kind::kHeartbeat:
+                    in.heartbeat_ns = now_ns;
+                    break;
+                case can::Receiver::Kind::kRcBridgeA:
+                case can::Receiver::Kind::kRcBridgeB:
+                    ++counters_.rc_bridge_frames;  // read by boards whose RC comes over CAN
+                    break;
+                case can::Receiver::Kind::kDropped:
+                    break;
+            }
+        }
+    }
+
+    void predict(StepRecord& r) noexcept {
+        channels::Dense<config::Scalar, config::kSteerChannels> u;
+        if (!b_.steer.predict(b_.features.input, u)) return;
+        std::optional<channels::Dense<config::Scalar, config::kSteerChannels>> prior;
+        if (route_ == can::RoutePrior::kLeft)
+            prior = learn::prior_side(steer_enc_.layout(), false, 0.f,
+                                      static_cast<float>(s_.prior_softness));
+        else if (route_ == can::RoutePrior::kRight)
+            prior = learn::prior_side(steer_enc_.layout(), true, 0.f,
+                                      static_cast<float>(s_.prior_softness));
+        else if (route_ == can::RoutePrior::kStraight)
+            prior = learn::prior_towards(steer_enc_.layout(), 0.f, 0.3f);
+        const auto sel =
+            learn::select_mode<config::kModes>(steer_enc_.layout(), u, prior ? &*prior : nullptr);
+        if (!sel.ok()) return;
+        r.n_modes = sel.modes.count;
+        for (int i = 0; i < sel.modes.count; ++i) {
+            r.mode_steer[static_cast<std::size_t>(i)] = sel.modes[i].value;
+            r.mode_evidence[static_cast<std::size_t>(i)] = sel.modes[i].evidence;
+        }
+        r.chosen_mode = sel.chosen;
+        const channels::Mode<config::Scalar>& m = sel.mode();
+        r.pred_steer_assoc = m.value;
+        r.pred_steer = std::clamp(b_.regression.refine(m, u, b_.features.thumb, m.value),
+                                  config::kSteerLo, config::kSteerHi);
+        r.evidence = m.evidence;
+        r.coherence = m.coherence;
+        const auto act = learn::output_from<config::Scalar, config::kSteerChannels>(
+            steer_enc_.encode(r.pred_steer));
+        r.match = b_.steer.match(b_.features.input, act);
+
+        channels::Dense<config::Scalar, config::kThrottleChannels> ut;
+        if (b_.throttle.predict(b_.features.input, ut)) {
+            const auto ts = learn::select_mode<1>(throttle_enc_.layout(), ut);
+            if (ts.ok()) r.pred_throttle = std::clamp(ts.mode().value, 0.f, 1.f);
+        }
+        r.predicted = true;
+    }
+
+    void update_confidence(StepRecord& r) noexcept {
+        const learn::Params& p = b_.steer.params();
+        const bool unsure = !r.predicted || r.match < static_cast<float>(p.match_low) ||
+                            r.coherence < static_cast<float>(p.coherence_low);
+        if (unsure) {
+            ++unsure_run_, sure_run_ = 0;
+            if (unsure_run_ >= s_.low_confidence_frames) needs_supervision_ = true;
+        } else {
+            ++sure_run_, unsure_run_ = 0;
+            if (sure_run_ >= s_.confident_frames) needs_supervision_ = false;
+        }
+        r.needs_supervision = needs_supervision_;
+    }
+
+    void apply_outputs(double steer, double throttle, bool neutral, hal::StampNs now_ns,
+                       StepRecord& r) noexcept {
+        const double dt_s =
+            last_out_ns_ > 0 ? static_cast<double>(now_ns - last_out_ns_) * 1e-9 : 0.0;
+        last_out_ns_ = now_ns;
+        steer = std::clamp(std::isfinite(steer) ? steer : 0.0, -1.0, 1.0);
+        throttle = std::clamp(std::isfinite(throttle) ? throttle : 0.0, -1.0, 1.0);
+        if (neutral) {
+            out_steer_ = 0, out_throttle_ = 0;  // failsafe and disarm are never rate-limited
+        } else {
+            const double ds = s_.steer_rate_per_s * dt_s;
+            out_steer_ = std::clamp(steer, out_steer_ - ds, out_steer_ + ds);
+            out_throttle_ = throttle > out_throttle_
+                                ? std::min(throttle, out_throttle_ + s_.throttle_rise_per_s * dt_s)
+                                : throttle;
+        }
+        (void)d_.servo.write(
+            hal::Channel::kSteering,
+            d_.servo.calibration(hal::Channel::kSteering).from_normalised(out_steer_));
+        (void)d_.servo.write(
+            hal::Channel::kThrottle,
+            d_.servo.calibration(hal::Channel::kThrottle).from_normalised(out_throttle_));
+        r.out_steer = static_cast<float>(out_steer_);
+        r.out_throttle = static_cast<float>(out_throttle_);
+    }
+
+    void learn(const Inputs& in, StepRecord& r) noexcept {
+        const auto target = static_cast<float>(std::clamp(in.stick_steer, -1.0, 1.0));
+        const auto u =
+            learn::output_from<config::Scalar, config::kSteerChannels>(steer_enc_.encode(target));
+        const auto ut = learn::output_from<config::Scalar, config::kThrottleChannels>(
+            throttle_enc_.encode(static_cast<float>(std::clamp(in.stick_throttle, 0.0, 1.0))));
+        const bool ok = b_.steer.update(b_.features.input, u) == learn::Result::kOk &&
+                        b_.throttle.update(b_.features.input, ut) == learn::Result::kOk;
+        if (!ok) {
+            ++counters_.rejected_lessons;
+            return;
+        }
+        b_.regression.train(b_.features.thumb, target, u);
+        ++counters_.lessons;
+        r.lesson = true;
+        dirty_ = true;
+    }
+
+    void send_telemetry(const StepRecord& r) noexcept {
+        n_tx_ = 0;
+        can::Telemetry t;
+        t.steer_rad = static_cast<double>(r.out_steer) * s_.steer_limit_rad;
+        t.throttle = std::max(0.f, r.out_throttle);
+        t.evidence = r.evidence;
+        t.coherence = r.coherence;
+        t.mode = static_cast<std::uint8_t>(r.mode);
+        t.needs_supervision = r.needs_supervision;
+        t.failsafe = r.mode == Mode::kFailsafe;
+        t.armed = modes_.armed();
+        t.override_active = r.mode == Mode::kOverride;
+        t.counter = tlm_counter_++;
+        can::Status st;
+        st.loop_time_us = static_cast<double>(last_step_ns_) / 1000.0;
+        st.failsafe_cause = static_cast<std::uint8_t>(r.cause);
+        st.match = r.match;
+        st.can_dropped = receiver_.counters().dropped();
+        for (hal::CanFrame f : {can::pack(t), can::pack(st)}) {
+            f.stamp_ns = r.stamp_ns;
+            if (d_.can.send(f) != hal::Status::kOk) ++counters_.can_tx_failures;
+            tx_[n_tx_++] = f;
+        }
+    }
+
+    Devices& d_;
+    Brain& b_;
+    Settings s_;
+    ModeMachine modes_;
+    channels::Encoder<channels::Cos2Basis, config::SteerLayout> steer_enc_;
+    channels::Encoder<channels::Cos2Basis, config::ThrottleLayout> throttle_enc_;
+    can::Receiver receiver_;
+    std::optional<hal::Frame> frame_;
+    LoopCounters counters_;
+    can::RoutePrior route_ = can::RoutePrior::kNone;
+    double speed_limit_mps_ = 0;
+    hal::StampNs boot_ns_ = 0, last_frame_ns_ = 0, last_step_ns_ = 0, last_save_ns_ = 0;
+    hal::StampNs last_out_ns_ = 0;
+    double out_steer_ = 0, out_throttle_ = 0;
+    int unsure_run_ = 0, sure_run_ = 0;
+    bool needs_supervision_ = false;
+    bool dirty_ = false;
+    std::uint8_t tlm_counter_ = 0;
+    std::array<hal::CanFrame, kMaxCanPerStep> rx_{};
+    std::array<hal::CanFrame, 2> tx_{};
+    std::size_t n_rx_ = 0, n_tx_ = 0;
+};
+
+}  // namespace solar::drive

@@ -1,0 +1,230 @@
+// solar-drive for host_sim: the road follower on the simulated car. Runs the standard
+// scenarios (teach, then autonomous laps with the person as safety driver) and writes the
+// report (report.md, report.json, PNGs) with a one-screen summary.
+#include <fmt/format.h>
+#include <CLI/CLI.hpp>
+
+#include <sys/utsname.h>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgproc.hpp>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "plot/plot.hpp"
+#include "session.hpp"
+
+namespace {
+
+using nlohmann::json;
+namespace dh = solar::drive::host_sim;
+namespace drive = solar::drive;
+
+// The whole learner, in static storage as on the car (not on the stack, not in the heap).
+drive::Brain g_brain;
+
+struct Thresholds {
+    double autonomy_pct = 99, offset_share = 0.15, fork_share = 0.99, follow_pct = 90,
+           lighting_autonomy_pct = 95;
+};
+
+std::string machine() {
+    std::string cpu = "unknown CPU";
+    std::ifstream info("/proc/cpuinfo");
+    for (std::string line; std::getline(info, line);)
+        if (line.rfind("model name", 0) == 0) {
+            cpu = line.substr(line.find(':') + 2);
+            break;
+        }
+    utsname u{};
+    uname(&u);
+    return fmt::format("{} x {}, {} {}", std::thread::hardware_concurrency(), cpu, u.sysname,
+                       u.machine);
+}
+
+// Which thresholds of the acceptance list apply to a scenario, and whether they hold.
+std::vector<std::pair<std::string, bool>> checks(const dh::SessionResult& r, const Thresholds& t) {
+    std::vector<std::pair<std::string, bool>> c;
+    if (r.follows) {
+        c.emplace_back(fmt::format("in band >= {:.0f} %", t.follow_pct),
+                       r.follow_in_band_pct >= t.follow_pct);
+        return c;
+    }
+    if (r.scenario == "lighting") {
+        c.emplace_back(fmt::format("autonomy >= {:.0f} %", t.lighting_autonomy_pct),
+                       r.autonomy_pct >= t.lighting_autonomy_pct);
+    } else {
+        c.emplace_back(fmt::format("autonomy >= {:.0f} %", t.autonomy_pct),
+                       r.autonomy_pct >= t.autonomy_pct);
+    }
+    c.emplace_back(fmt::format("|offset| <= {:.0f} % of width", t.offset_share * 100),
+                   r.mean_abs_offset_m <= t.offset_share * r.road_width_m);
+    if (r.fork_passages > 0)
+        c.emplace_back(fmt::format("branch as commanded >= {:.0f} %", t.fork_share * 100),
+                       r.fork_correct >= t.fork_share * r.fork_passages);
+    if (r.scenario == "obstacle") c.emplace_back("no collision", r.collisions == 0);
+    return c;
+}
+
+json to_json(const dh::SessionResult& r, const Thresholds& t) {
+    json j = {{"autonomy_pct", r.autonomy_pct},
+              {"interventions", r.interventions},
+              {"mean_abs_offset_m", r.mean_abs_offset_m},
+              {"road_width_m", r.road_width_m},
+              {"offroad_s", r.offroad_s},
+              {"collisions", r.collisions},
+              {"laps", r.laps},
+              {"teach_s", r.teach_s},
+              {"autonomous_s", r.auto_s},
+              {"lessons", r.lessons},
+              {"model_saves", r.saves},
+              {"needs_supervision_pct", r.supervision_flag_pct}};
+    if (r.fork_passages > 0) {
+        j["fork_passages"] = r.fork_passages;
+        j["fork_correct"] = r.fork_correct;
+    }
+    if (r.follows) j["follow_in_band_pct"] = r.follow_in_band_pct;
+    json c = json::object();
+    for (const auto& [what, ok] : checks(r, t)) c[what] = ok;
+    j["thresholds_met"] = c;
+    return j;
+}
+
+// Steering over time: what went to the servo, the person's stick, and the learner's modes
+// (the chosen one apart from the others).
+cv::Mat steering_plot(const dh::SessionResult& r) {
+    namespace plot = solar::plot;
+    plot::Series out{"steering output", {}, {}, false, 0, false};
+    plot::Series stick{"person's stick (when driving)", {}, {}, false, 0, true};
+    plot::Series chosen{"chosen mode", {}, {}, false, 0, true};
+    plot::Series other{"other modes", {}, {}, false, 0, true};
+    for (std::size_t i = 0; i < r.trace.size(); i += 2) {
+        const dh::TracePoint& p = r.trace[i];
+        out.x.push_back(p.t_s), out.y.push_back(p.out_steer);
+        if (p.mode == drive::Mode::kTeach || p.mode == drive::Mode::kOverride)
+            stick.x.push_back(p.t_s), stick.y.push_back(p.stick_steer);
+        for (int m = 0; m < p.n_modes; ++m) {
+            plot::Series& s = m == p.chosen ? chosen : other;
+            s.x.push_back(p.t_s), s.y.push_back(p.mode_steer[static_cast<std::size_t>(m)]);
+        }
+    }
+    plot::Panel panel{r.scenario + ": steering over time (teach until " +
+                          fmt::format("{:.0f}", r.teach_s) + " s, then autonomous)",
+                      "time (s)",
+                      "steering (-1..1, left positive)",
+                      {other, chosen, stick, out},
+                      -1.05,
+                      1.05};
+    return plot::render({panel}, 1400, 460);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    CLI::App app{
+        "solar-drive (host_sim): teach the simulated car, then let it drive; writes a report"};
+    std::vector<std::string> scenarios{"loop", "fork", "obstacle", "lighting", "person"};
+    std::string out = "out/drive";
+    dh::SessionOptions so;
+    double person_s = 180;
+    bool json_out = false;
+    app.add_option("--scenario", scenarios, "Scenarios to run (names or JSON paths)")
+        ->capture_default_str();
+    app.add_option("--out", out, "Report folder (report.md, report.json, PNGs, models)")
+        ->capture_default_str();
+    app.add_option("--teach-s", so.teach_s, "Seconds of teaching before the hand-over")
+        ->capture_default_str()
+        ->check(CLI::Range(1.0, 3600.0));
+    app.add_option("--laps", so.laps, "Autonomous laps per scenario")
+        ->capture_default_str()
+        ->check(CLI::Range(1, 1000));
+    app.add_option("--follow-s", person_s, "Autonomous seconds for person following")
+        ->capture_default_str()
+        ->check(CLI::Range(1.0, 3600.0));
+    app.add_flag("--json", json_out, "Print report.json on stdout instead of the summary");
+    CLI11_PARSE(app, argc, argv);
+
+    std::error_code ec;
+    std::filesystem::create_directories(out, ec);
+    if (ec) {
+        std::cerr << "solar-drive: cannot create " << out << ": " << ec.message() << "\n";
+        return 2;
+    }
+    const Thresholds th;
+    json report = {{"machine", machine()},
+                   {"teach_s", so.teach_s},
+                   {"laps", so.laps},
+                   {"learner_bytes", sizeof(drive::Brain)},
+                   {"scenarios", json::object()}};
+    std::vector<dh::SessionResult> results;
+    bool all_met = true;
+    for (const std::string& name : scenarios) {
+        dh::SessionOptions o = so;
+        o.scenario = name;
+        o.storage_dir = out + "/" + std::filesystem::path(name).stem().string() + "/storage";
+        dh::SessionResult probe;
+        if (!json_out) std::cerr << fmt::format("solar-drive: {} ...\n", name);
+        // Person following has no laps: it runs for a fixed time.
+        if (name == "person") o.auto_s = person_s;
+        dh::SessionResult r = dh::run_session(o, g_brain);
+        if (!r.error.empty()) {
+            std::cerr << "solar-drive: " << name << ": " << r.error << "\n";
+            return 2;
+        }
+        const std::string dir = out + "/" + r.scenario;
+        std::filesystem::create_directories(dir, ec);
+        if (!solar::plot::write_png(dir + "/path.png", r.map) ||
+            !solar::plot::write_png(dir + "/steering.png", steering_plot(r)) ||
+            !solar::plot::write_png(
+                dir + "/linkage.png",
+                solar::plot::heat_map(
+                    r.linkage,
+                    fmt::format("steering linkage: {} channels (rows) x {} inputs (columns)",
+                                r.linkage.rows, r.linkage.cols),
+                    1600, 300)))
+            return 2;
+        report["scenarios"][r.scenario] = to_json(r, th);
+        for (const auto& [what, ok] : checks(r, th)) all_met = all_met && ok;
+        results.push_back(std::move(r));
+    }
+    report["all_thresholds_met"] = all_met;
+    std::ofstream(out + "/report.json") << report.dump(2) << "\n";
+
+    // report.md and the summary: the same table.
+    std::string table =
+        "| scenario | autonomy % | interventions | mean abs offset m (of width) | off-road s | "
+        "collisions | laps | forks as commanded | in band % | thresholds |\n"
+        "|---|---|---|---|---|---|---|---|---|---|\n";
+    for (const dh::SessionResult& r : results) {
+        std::string verdict;
+        for (const auto& [what, ok] : checks(r, th))
+            verdict += (verdict.empty() ? "" : "; ") + what + (ok ? " ✓" : " ✗");
+        table += fmt::format(
+            "| {} | {:.1f} | {} | {} | {:.2f} | {} | {} | {} | {} | {} |\n", r.scenario,
+            r.autonomy_pct, r.interventions,
+            r.follows ? std::string("-")
+                      : fmt::format("{:.3f} ({:.0f} %)", r.mean_abs_offset_m,
+                                    100 * r.mean_abs_offset_m / r.road_width_m),
+            r.offroad_s, r.collisions, r.follows ? std::string("-") : std::to_string(r.laps),
+            r.fork_passages ? fmt::format("{}/{}", r.fork_correct, r.fork_passages) : "-",
+            r.follows ? fmt::format("{:.1f}", r.follow_in_band_pct) : "-", verdict);
+    }
+    std::ofstream md(out + "/report.md");
+    md << "# solar-drive on host_sim\n\n"
+       << fmt::format(
+              "Teach {:.0f} s (the person drives), then {} autonomous laps with the "
+              "person as safety driver (person following: {:.0f} s). Measured over the "
+              "autonomous part. Machine: {}.\n\n",
+              so.teach_s, so.laps, person_s, report["machine"].get<std::string>())
+       << table << "\nPer scenario: `path.png` (top-down, coloured by mode), `steering.png` "
+       << "(steering over time with the chosen mode), `linkage.png` (the steering linkage).\n";
+    if (json_out) {
+        std::cout << report.dump() << "\n";
+    } else {
+        std::cout << table << fmt::format("\nReport: {}/report.md (and report.json, PNGs)\n", out);
+    }
+    return all_met ? 0 : 3;
+}

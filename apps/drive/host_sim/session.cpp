@@ -1,0 +1,186 @@
+// One drive session on host_sim (see session.hpp): teach, hand over, drive, measure.
+#include "session.hpp"
+
+#include <cmath>
+#include <filesystem>
+#include <memory>
+
+#include "solar/host_sim/map_view.hpp"
+#include "solar/host_sim/scenario.hpp"
+
+namespace solar::drive::host_sim {
+
+namespace hs = solar::host_sim;
+
+Settings settings_for(const Devices& d) {
+    Settings s;
+    s.safety.frame_period_ns = d.sim.frame_period_ns();
+    s.roi_top_row =
+        static_cast<int>(std::ceil(d.sim.renderer().horizon_row())) + config::kRowsBelowHorizon;
+    s.steer_limit_rad = d.sim.scenario().car.steer_limit_rad;
+    s.max_speed_mps = d.sim.scenario().car.max_speed_mps;
+    s.rc_steer = hs::Teacher::stick_calibration();
+    s.rc_throttle = hs::Teacher::stick_calibration();
+    return s;
+}
+
+cv::Scalar mode_colour(Mode m) {
+    switch (m) {
+        case Mode::kTeach:
+            return {230, 120, 30};
+        case Mode::kAutoSteer:
+        case Mode::kAutoFull:
+            return {40, 200, 40};
+        case Mode::kOverride:
+            return {40, 40, 230};
+        case Mode::kFailsafe:
+            return {0, 200, 255};
+        case Mode::kDisarmed:
+            break;
+    }
+    return {200, 200, 200};
+}
+
+namespace {
+
+can::RoutePrior prior_of(const std::string& label) {
+    if (label == "left") return can::RoutePrior::kLeft;
+    if (label == "right") return can::RoutePrior::kRight;
+    if (label == "straight") return can::RoutePrior::kStraight;
+    return can::RoutePrior::kNone;
+}
+
+}  // namespace
+
+SessionResult run_session(const SessionOptions& o, Brain& brain, const StepHook& hook) {
+    SessionResult res;
+    std::string error;
+    auto sc = hs::load_scenario(hs::resolve_scenario(o.scenario), error);
+    if (!sc) {
+        res.error = error;
+        return res;
+    }
+    res.scenario = sc->name;
+    if (o.seed) sc->seed = *o.seed;
+    const bool by_laps = o.auto_s <= 0;
+    const double auto_budget_s = by_laps ? o.auto_limit_s : o.auto_s;
+    sc->teacher.hand_over_s = o.teach_s;
+    sc->duration_s = o.teach_s + auto_budget_s + 2;
+    res.follows = sc->teacher.mode == hs::TeacherSpec::Mode::kFollow;
+    const std::vector<std::string> route = sc->teacher.route;
+    const double follow_m = sc->teacher.follow_m, band_m = sc->teacher.follow_band_m;
+
+    std::error_code ec;
+    std::filesystem::create_directories(o.storage_dir, ec);
+    if (ec) {
+        res.error = "cannot create " + o.storage_dir + ": " + ec.message();
+        return res;
+    }
+    if (o.fresh_model) {
+        for (const std::string_view n : {kSteerModelName, kThrottleModelName})
+            std::filesystem::remove(std::filesystem::path(o.storage_dir) / std::string(n), ec);
+        brain.reset();
+    }
+    auto dev = std::make_unique<Devices>(std::move(*sc), o.storage_dir, true);
+    hs::Simulation& sim = dev->sim;
+    auto loop = std::make_unique<Loop>(*dev, brain, settings_for(*dev));
+    res.boot = loop->boot();
+    res.road_width_m =
+        sim.scenario().roads.roads.empty() ? 0 : sim.scenario().roads.roads.front().width_m;
+
+    // Snapshots at hand-over, so that the measures cover the autonomous part only.
+    bool autonomous = false;
+    double t_hand_over = o.teach_s;
+    hs::Metrics at_hand_over;
+    double sum_offset = 0, n_offset = 0, in_band = 0, n_follow = 0, flagged = 0, n_auto = 0;
+    std::uint8_t nav_counter = 0;
+    std::uint64_t step = 0;
+    if (o.trace) res.trace.reserve(static_cast<std::size_t>((o.teach_s + auto_budget_s) * 31));
+
+    while (true) {
+        // The navigator: the route plan's branch for the next fork, 10 times a second.
+        if (o.route_priors && !route.empty() && step % 3 == 0) {
+            can::Command c;
+            c.route = prior_of(route[sim.forks_passed() % route.size()]);
+            c.counter = nav_counter++ & 15;
+            hal::CanFrame f = can::pack(c);
+            f.stamp_ns = sim.now_ns();
+            dev->can.inject(f);
+        }
+        const StepRecord r = loop->step();
+        ++step;
+        if (hook) hook(*dev, *loop, r);
+        const double t = sim.now_s();
+        const hs::Pose2 pose = sim.vehicle().centre_pose();
+        if (o.trace)
+            res.trace.push_back({t, pose, r.mode, r.out_steer, r.stick_steer, r.n_modes,
+                                 r.chosen_mode, r.mode_steer, r.needs_supervision, r.match,
+                                 r.coherence, r.evidence});
+        if (!autonomous && t >= o.teach_s) {
+            autonomous = true;
+            t_hand_over = t;
+            at_hand_over = sim.metrics();
+        }
+        if (autonomous) {
+            n_auto += 1;
+            flagged += r.needs_supervision ? 1 : 0;
+            if (!sim.scenario().open_area) {
+                const hs::RoadPoint p = sim.scenario().roads.nearest(pose.x_m, pose.y_m);
+                if (p.road >= 0) sum_offset += std::abs(p.offset_m), n_offset += 1;
+            }
+            if (const auto who = sim.person()) {
+                const double d = std::hypot((*who)[0] - pose.x_m, (*who)[1] - pose.y_m);
+                in_band += std::abs(d - follow_m) <= band_m ? 1 : 0;
+                n_follow += 1;
+            }
+            const double in_auto_s = t - t_hand_over;
+            if (by_laps ? (sim.laps() - at_hand_over.laps >= o.laps || in_auto_s >= auto_budget_s)
+                        : in_auto_s >= auto_budget_s)
+                break;
+        }
+        if (t >= sim.scenario().duration_s) break;
+    }
+    loop->save(sim.now_ns());  // as the car does when it is switched off
+
+    const hs::Metrics end = sim.metrics();
+    res.teach_s = t_hand_over;
+    res.auto_s = end.elapsed_s - t_hand_over;
+    res.interventions = end.interventions - at_hand_over.interventions;
+    res.autonomy_pct =
+        res.auto_s > 0 ? std::max(0.0, (1.0 - res.interventions * 6.0 / res.auto_s) * 100.0) : 0;
+    res.mean_abs_offset_m = n_offset > 0 ? sum_offset / n_offset : 0;
+    res.offroad_s = end.offroad_s - at_hand_over.offroad_s;
+    res.collisions = end.collisions - at_hand_over.collisions;
+    res.laps = end.laps - at_hand_over.laps;
+    for (std::size_t i = at_hand_over.forks.size(); i < end.forks.size(); ++i) {
+        ++res.fork_passages;
+        if (!end.forks[i].planned.empty() && end.forks[i].taken == end.forks[i].planned)
+            ++res.fork_correct;
+    }
+    res.follow_in_band_pct = n_follow > 0 ? 100.0 * in_band / n_follow : 0;
+    res.supervision_flag_pct = n_auto > 0 ? 100.0 * flagged / n_auto : 0;
+    res.counters = loop->counters();
+    res.lessons = res.counters.lessons;
+    res.saves = res.counters.saves;
+
+    if (o.trace) {
+        std::vector<hs::Pose2> path;
+        std::vector<cv::Scalar> colours;
+        path.reserve(res.trace.size());
+        colours.reserve(res.trace.size());
+        for (const TracePoint& p : res.trace) {
+            path.push_back(p.pose);
+            colours.push_back(mode_colour(p.mode));
+        }
+        res.map = hs::top_down_map(
+            sim, path, colours,
+            res.scenario + ": teach blue, auto green, override red, failsafe yellow");
+        res.linkage = cv::Mat(config::kSteerChannels, config::kInputs, CV_64F);
+        for (int k = 0; k < config::kSteerChannels; ++k)
+            for (int j = 0; j < config::kInputs; ++j)
+                res.linkage.at<double>(k, j) = static_cast<double>(brain.steer.linkage(k, j));
+    }
+    return res;
+}
+
+}  // namespace solar::drive::host_sim

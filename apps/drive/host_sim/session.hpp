@@ -1,0 +1,82 @@
+// One drive session on host_sim: the firmware's loop on the simulated car, a person who
+// teaches and then watches as safety driver, a navigator sending route priors over CAN, and
+// the measures the report and the closed-loop tests read.
+#pragma once
+
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "drive/drive_loop.hpp"
+#include "solar/host_sim/board.hpp"
+
+namespace solar::drive::host_sim {
+
+using Board = solar::host_sim::HostSimBoard;
+using Devices = Board::Devices;
+using Loop = DriveLoop<Board>;
+
+struct SessionOptions {
+    std::string scenario = "loop";  // name of a bundled scenario or a path to a JSON file
+    double teach_s = 60;            // the person drives (and the car learns) this long
+    int laps = 10;                  // then autonomous for this many laps ...
+    double auto_s = 0;              // ... or this long (> 0; scenarios without laps need it)
+    double auto_limit_s = 900;      // give up on laps after this long
+    std::string storage_dir;        // where the car keeps its model files
+    bool fresh_model = true;        // remove model files first (a car that knows nothing)
+    bool route_priors = true;       // the navigator sends the route plan as priors
+    std::optional<unsigned long long> seed;  // of the world (default: the scenario's)
+    bool trace = true;                       // keep a per-step trace for the report
+};
+
+struct TracePoint {
+    double t_s = 0;
+    solar::host_sim::Pose2 pose;
+    Mode mode = Mode::kDisarmed;
+    float out_steer = 0, stick_steer = 0;
+    int n_modes = 0, chosen = -1;
+    std::array<float, config::kModes> mode_steer{};
+    bool needs_supervision = false;
+    float match = 0, coherence = 0, evidence = 0;
+};
+
+struct SessionResult {
+    std::string scenario;
+    std::string error;  // set if the session could not run
+    BootReport boot;
+    double teach_s = 0, auto_s = 0;
+    // Measured over the autonomous part only.
+    double autonomy_pct = 0;
+    int interventions = 0;
+    double mean_abs_offset_m = 0;
+    double road_width_m = 0;
+    double offroad_s = 0;
+    int collisions = 0;
+    int laps = 0;
+    int fork_passages = 0, fork_correct = 0;
+    bool follows = false;  // a person-following scenario
+    double follow_in_band_pct = 0;
+    double supervision_flag_pct = 0;  // share of autonomous steps with needs-supervision
+    std::uint64_t lessons = 0, saves = 0;
+    LoopCounters counters;
+    std::vector<TracePoint> trace;
+    cv::Mat map;      // top-down, path coloured by mode
+    cv::Mat linkage;  // steering linkage, CV_64F kSteerChannels x kInputs
+};
+
+// Called after every loop step (tests use it to disturb the world or count allocations).
+using StepHook = std::function<void(Devices&, Loop&, const StepRecord&)>;
+
+// Runs the session with `brain` (statically allocated by the caller; reset if fresh_model).
+SessionResult run_session(const SessionOptions& o, Brain& brain, const StepHook& hook = {});
+
+// The settings the firmware uses on this simulated car (board description of host_sim).
+Settings settings_for(const Devices& d);
+
+// BGR colour of each mode on the map (teach blue, auto green, override red, ...).
+cv::Scalar mode_colour(Mode m);
+
+}  // namespace solar::drive::host_sim
