@@ -37,7 +37,7 @@ struct Brain {
     // An empty model: what a car without a (usable) model file starts with.
     void reset() noexcept {
         steer.reset(config::learner_params());
-        throttle.reset(config::learner_params());
+        throttle.reset(config::throttle_params());
         regression.reset();
     }
 };

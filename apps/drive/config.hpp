@@ -14,7 +14,7 @@ using Scalar = float;
 // the local regressions read its 16 x 8 thumbnail (ALGORITHMS.md 5; measured in
 // `solar experiment steer`).
 inline constexpr int kGridW = 32, kGridH = 16, kPixelChannels = 7;
-using Features = features::RoadFeatures<kGridW, kGridH, kPixelChannels>;
+using Features = features::RoadFeatures<kGridW, kGridH, kPixelChannels, true>;  // gain-normalised
 inline constexpr int kInputs = Features::kInputs;
 inline constexpr int kRowsBelowHorizon = 2;  // the region starts this far below the horizon
 
@@ -39,8 +39,18 @@ using SteerRegression = learn::LocalRegression<kSteerChannels, Features::kRegres
     p.gamma_positive = 0.01;
     p.gamma_negative = 0.02;
     p.weighting = learn::Weighting::kDivergence;
-    p.match_low = 0.3;
-    p.coherence_low = 0.3;
+    // Measured in solar-drive runs: on familiar road the match stays above 0.95 and the
+    // chosen mode's coherence above 0.02 (a fork's two modes make it low by themselves);
+    // under unfamiliar light the match falls to 0.7-0.9.
+    p.match_low = 0.9;
+    p.coherence_low = 0.01;
+    return p;
+}
+// Throttle: no KL weighting. A steady speed makes every column equal to the output
+// marginal, and KL weights of zero would silence the whole prediction.
+[[nodiscard]] constexpr learn::Params throttle_params() noexcept {
+    learn::Params p = learner_params();
+    p.weighting = learn::Weighting::kNone;
     return p;
 }
 inline constexpr Scalar kRegressionForgetting = 1;      // RLS: never forgets

@@ -99,7 +99,7 @@ public:
         if (r.steer.state != ModelState::kLoaded) b_.steer.reset(config::learner_params());
         r.throttle = load_model_file(d_.storage, kThrottleModelName, b_.throttle,
                                      b_.throttle_scratch, b_.buffer);
-        if (r.throttle.state != ModelState::kLoaded) b_.throttle.reset(config::learner_params());
+        if (r.throttle.state != ModelState::kLoaded) b_.throttle.reset(config::throttle_params());
         boot_ns_ = d_.clock.now_ns();
         last_frame_ns_ = boot_ns_;
         last_save_ns_ = boot_ns_;

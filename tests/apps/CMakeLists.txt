@@ -3,3 +3,19 @@ solar_add_gtest(NAME test_drive_can
   LIBS solar::drive_protocol
   LABELS unit)
 target_compile_definitions(test_drive_can PRIVATE SOLAR_DBC_FILE="${SOLAR_DBC_FILE}")
+
+if(SOLAR_BUILD_TOOLS AND SOLAR_BOARD STREQUAL "host_sim")
+  solar_add_gtest(NAME test_drive_loop
+    SOURCES drive/test_drive_loop.cpp
+    LIBS solar_drive_host_sim
+    LABELS unit)
+  solar_add_gtest(NAME test_drive_alloc
+    SOURCES drive/test_drive_alloc.cpp
+    LIBS solar_drive_host_sim solar_test_support
+    LABELS unit)
+  target_compile_definitions(test_drive_alloc PRIVATE EIGEN_RUNTIME_NO_MALLOC)
+  solar_add_gtest(NAME test_drive_closed_loop
+    SOURCES drive/test_closed_loop.cpp
+    LIBS solar_drive_host_sim
+    LABELS sim)
+endif()

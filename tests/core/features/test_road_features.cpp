@@ -107,6 +107,29 @@ TEST(RoadFeatures, ThreeActiveChannelsPerCellAndThumbnailIsTheHalfGrid) {
     EXPECT_FALSE(f.input.valid);
 }
 
+TEST(RoadFeatures, GainNormalisationMakesBrightnessIrrelevant) {
+    const int w = 160, h = 120;
+    auto img = noise_image(w, h, 11);
+    for (auto& p : img) p = static_cast<std::uint8_t>(40 + p / 2);  // 40..167
+    auto dark = img;
+    for (auto& p : dark) p = static_cast<std::uint8_t>(p / 2);
+    solar::features::RoadFeatures<32, 16, 7, true> a, b;
+    solar::features::RoadFeatures<32, 16, 7, false> plain_a, plain_b;
+    ASSERT_TRUE(a.compute({img.data(), w, h, w, 1}, 40));
+    ASSERT_TRUE(b.compute({dark.data(), w, h, w, 1}, 40));
+    ASSERT_TRUE(plain_a.compute({img.data(), w, h, w, 1}, 40));
+    ASSERT_TRUE(plain_b.compute({dark.data(), w, h, w, 1}, 40));
+    float mean = 0, worst = 0, plain_worst = 0;
+    for (std::size_t i = 0; i < a.grid.size(); ++i) {
+        mean += a.grid[i] / static_cast<float>(a.grid.size());
+        worst = std::max(worst, std::abs(a.grid[i] - b.grid[i]));
+        plain_worst = std::max(plain_worst, std::abs(plain_a.grid[i] - plain_b.grid[i]));
+    }
+    EXPECT_NEAR(mean, 110.f, 0.5f);
+    EXPECT_LT(worst, 1.5f);  // only the 8-bit rounding of the darker image differs
+    EXPECT_GT(plain_worst, 20.f);
+}
+
 #ifdef SOLAR_TEST_OPENCV
 TEST(AreaDownsample, AgreesWithOpenCvInterArea) {
     const int w = 160, h = 120, top = 61;

@@ -94,8 +94,11 @@ bool area_downsample(const ImageView& img, int top_row, Grid<W, H>& out) noexcep
 
 // The learner's view of one frame: every cell of a W x H grid coded in Pix channels over
 // 0..255 (sparse, 3 active per cell), and a (W/2) x (H/2) thumbnail in 0..1 plus a bias term.
-template <int W, int H, int Pix>
+// With NormaliseGain the grid is scaled to a mean of kGainMean first, so a brighter or darker
+// scene (sun, cloud, exposure) gives the same features.
+template <int W, int H, int Pix, bool NormaliseGain = false>
 struct RoadFeatures {
+    static constexpr float kGainMean = 110.f;
     static_assert(W % 2 == 0 && H % 2 == 0, "the thumbnail halves the grid");
     static constexpr int kCells = W * H;
     static constexpr int kInputs = kCells * Pix;
@@ -116,6 +119,12 @@ struct RoadFeatures {
         if (!area_downsample<W, H>(img, top_row, grid)) {
             input.valid = false;
             return false;
+        }
+        if constexpr (NormaliseGain) {
+            float sum = 0;
+            for (const float v : grid) sum += v;
+            const float gain = kGainMean / std::max(1.f, sum / static_cast<float>(kCells));
+            for (float& v : grid) v = std::min(255.f, v * gain);
         }
         for (int i = 0; i < kCells; ++i)
             input.add(kPixel.encode(grid[static_cast<std::size_t>(i)]), i * Pix);

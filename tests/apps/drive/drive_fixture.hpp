@@ -1,0 +1,61 @@
+// A simulated car with the drive firmware on it, for the loop tests: build, arm, step.
+#pragma once
+
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+#include <filesystem>
+#include <memory>
+#include <string>
+
+#include "session.hpp"
+#include "solar/host_sim/scenario.hpp"
+
+namespace solar::drive::test {
+
+namespace dh = solar::drive::host_sim;
+
+// The learner is large: one static instance shared by the tests of a binary.
+inline Brain& brain() {
+    static Brain b;
+    return b;
+}
+
+inline std::string temp_dir(const std::string& tag) {
+    const auto p = std::filesystem::temp_directory_path() /
+                   ("solar-drive-" + tag + "-" + std::to_string(::getpid()));
+    std::filesystem::remove_all(p);
+    std::filesystem::create_directories(p);
+    return p.string();
+}
+
+struct Car {
+    explicit Car(const std::string& scenario, double hand_over_s = 1e9, double duration_s = 120,
+                 SafetyConfig safety = {}, const std::string& storage = temp_dir("car")) {
+        std::string error;
+        auto sc =
+            solar::host_sim::load_scenario(solar::host_sim::resolve_scenario(scenario), error);
+        EXPECT_TRUE(sc) << error;
+        sc->teacher.hand_over_s = hand_over_s;
+        sc->duration_s = duration_s;
+        dev = std::make_unique<dh::Devices>(std::move(*sc), storage, true);
+        Settings s = dh::settings_for(*dev);
+        safety.frame_period_ns = s.safety.frame_period_ns;
+        s.safety = safety;
+        brain().reset();
+        loop = std::make_unique<dh::Loop>(*dev, brain(), s);
+        boot = loop->boot();
+    }
+    StepRecord step() { return last = loop->step(); }
+    // Steps until the simulated time reaches t_s; returns the last record.
+    StepRecord run_until(double t_s) {
+        while (dev->sim.now_s() < t_s) step();
+        return last;
+    }
+    std::unique_ptr<dh::Devices> dev;
+    std::unique_ptr<dh::Loop> loop;
+    BootReport boot;
+    StepRecord last;
+};
+
+}  // namespace solar::drive::test
