@@ -1,9 +1,9 @@
-#apps / drive / host_sim : the road follower's session runner and main on the simulated car.
+# apps/drive/host_sim: the road follower's session runner and main on the simulated car.
 add_library(solar_drive_host_sim STATIC session.cpp)
-    target_include_directories(solar_drive_host_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-        target_link_libraries(solar_drive_host_sim PUBLIC solar::drive solar::host_sim opencv_core
-                                  PRIVATE opencv_imgproc solar::warnings)
+target_include_directories(solar_drive_host_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(solar_drive_host_sim PUBLIC solar::drive solar::host_sim opencv_core
+                      PRIVATE opencv_imgproc solar::warnings)
 
-            add_executable(solar - drive main.cpp) target_link_libraries(
-                solar - drive PRIVATE solar_drive_host_sim solar_plot CLI11::CLI11
-                            nlohmann_json::nlohmann_json fmt::fmt opencv_imgproc solar::warnings)
+add_executable(solar-drive main.cpp)
+target_link_libraries(solar-drive PRIVATE solar_drive_host_sim solar_plot CLI11::CLI11
+                      nlohmann_json::nlohmann_json fmt::fmt opencv_imgproc solar::warnings)
