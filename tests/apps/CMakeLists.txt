@@ -14,6 +14,12 @@ if(SOLAR_BUILD_TOOLS AND SOLAR_BOARD STREQUAL "host_sim")
     LIBS solar_drive_host_sim solar_test_support
     LABELS unit)
   target_compile_definitions(test_drive_alloc PRIVATE EIGEN_RUNTIME_NO_MALLOC)
+  solar_add_gtest(NAME test_drive_log
+    SOURCES drive/test_drive_log.cpp
+    LIBS solar_drive_host_sim nlohmann_json::nlohmann_json
+    LABELS unit)
+  target_compile_definitions(test_drive_log PRIVATE SOLAR_CLI="$<TARGET_FILE:solar>")
+  add_dependencies(test_drive_log solar)
   solar_add_gtest(NAME test_drive_closed_loop
     SOURCES drive/test_closed_loop.cpp
     LIBS solar_drive_host_sim

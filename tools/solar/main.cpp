@@ -1,8 +1,9 @@
-// `solar`: the host command line of solar (channels now; sim, experiment, replay, ... later).
+// `solar`: the host command line of solar (channels, sim, experiment, model, learner, replay).
 #include <CLI/CLI.hpp>
 
 #include "channels_cmd.hpp"
 #include "experiment_cmd.hpp"
+#include "replay_cmd.hpp"
 #include "sim_cmd.hpp"
 
 int main(int argc, char** argv) {
@@ -14,6 +15,7 @@ int main(int argc, char** argv) {
     solar::cli::add_experiment_command(app);
     solar::cli::add_model_command(app);
     solar::cli::add_learner_command(app);
+    solar::cli::add_replay_command(app);
     CLI11_PARSE(app, argc, argv);
     return solar::cli::exit_code();
 }

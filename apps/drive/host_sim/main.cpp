@@ -144,6 +144,9 @@ int main(int argc, char** argv) {
     app.add_option("--follow-s", person_s, "Autonomous seconds for person following")
         ->capture_default_str()
         ->check(CLI::Range(1.0, 3600.0));
+    bool record = false;
+    app.add_flag("--record", record,
+                 "Write a drive log per scenario (SCENARIO/drive.slog + .sidx; ~19 KB per frame)");
     app.add_flag("--json", json_out, "Print report.json on stdout instead of the summary");
     CLI11_PARSE(app, argc, argv);
 
@@ -165,7 +168,8 @@ int main(int argc, char** argv) {
         dh::SessionOptions o = so;
         o.scenario = name;
         o.storage_dir = out + "/" + std::filesystem::path(name).stem().string() + "/storage";
-        dh::SessionResult probe;
+        std::filesystem::create_directories(o.storage_dir, ec);
+        if (record) o.record = out + "/" + std::filesystem::path(name).stem().string() + "/drive";
         if (!json_out) std::cerr << fmt::format("solar-drive: {} ...\n", name);
         // Person following has no laps: it runs for a fixed time.
         if (name == "person") o.auto_s = person_s;

@@ -1,6 +1,8 @@
 // One drive session on host_sim (see session.hpp): teach, hand over, drive, measure.
 #include "session.hpp"
 
+#include "drive/drive_log.hpp"
+
 #include <cmath>
 #include <filesystem>
 #include <memory>
@@ -85,6 +87,23 @@ SessionResult run_session(const SessionOptions& o, Brain& brain, const StepHook&
     hs::Simulation& sim = dev->sim;
     auto loop = std::make_unique<Loop>(*dev, brain, settings_for(*dev));
     res.boot = loop->boot();
+    std::unique_ptr<log::Writer> rec;
+    if (!o.record.empty()) {
+        rec = std::make_unique<log::Writer>();
+        const auto& cam = sim.scenario().camera;
+        const Settings st = settings_for(*dev);
+        log::Header h{cam.width,
+                      cam.height,
+                      static_cast<std::uint8_t>(cam.rgb ? 3 : 1),
+                      st.roi_top_row,
+                      sim.frame_period_ns(),
+                      st.steer_limit_rad,
+                      st.max_speed_mps};
+        if (!rec->open(o.record, h)) {
+            res.error = "cannot write the drive log " + o.record + ".slog";
+            return res;
+        }
+    }
     res.road_width_m =
         sim.scenario().roads.roads.empty() ? 0 : sim.scenario().roads.roads.front().width_m;
 
@@ -110,6 +129,12 @@ SessionResult run_session(const SessionOptions& o, Brain& brain, const StepHook&
         const StepRecord r = loop->step();
         ++step;
         if (hook) hook(*dev, *loop, r);
+        if (rec) {
+            if (r.have_frame && loop->frame()) rec->frame(*loop->frame());
+            rec->step(r);
+            for (const hal::CanFrame& f : loop->can_received()) rec->can(f, false);
+            for (const hal::CanFrame& f : loop->can_sent()) rec->can(f, true);
+        }
         const double t = sim.now_s();
         const hs::Pose2 pose = sim.vehicle().centre_pose();
         if (o.trace)
@@ -141,6 +166,11 @@ SessionResult run_session(const SessionOptions& o, Brain& brain, const StepHook&
         if (t >= sim.scenario().duration_s) break;
     }
     loop->save(sim.now_ns());  // as the car does when it is switched off
+    if (rec) {
+        res.log_bytes = rec->bytes();
+        if (!rec->ok()) res.error = "writing the drive log " + o.record + ".slog failed";
+        rec->close();
+    }
 
     const hs::Metrics end = sim.metrics();
     res.teach_s = t_hand_over;

@@ -30,6 +30,7 @@ struct SessionOptions {
     bool route_priors = true;       // the navigator sends the route plan as priors
     std::optional<unsigned long long> seed;  // of the world (default: the scenario's)
     bool trace = true;                       // keep a per-step trace for the report
+    std::string record;  // drive log stem (writes record.slog and record.sidx); empty: none
 };
 
 struct TracePoint {
@@ -65,6 +66,7 @@ struct SessionResult {
     std::vector<TracePoint> trace;
     cv::Mat map;      // top-down, path coloured by mode
     cv::Mat linkage;  // steering linkage, CV_64F kSteerChannels x kInputs
+    std::uint64_t log_bytes = 0;
 };
 
 // Called after every loop step (tests use it to disturb the world or count allocations).

@@ -1,0 +1,78 @@
+// Drive logs: a recorded session replays through `solar replay` to the same learner (the
+// replayed steering equals what the car computed), with the index and without it.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "drive/drive_log.hpp"
+#include "drive_fixture.hpp"
+
+namespace solar::drive::test {
+namespace {
+
+nlohmann::json replay(const std::string& stem, int& rc) {
+    const std::string cmd = std::string(SOLAR_CLI) + " replay --json --quiet " + stem;
+    FILE* p = popen(cmd.c_str(), "r");
+    std::string out;
+    char buf[4096];
+    while (p && std::fgets(buf, sizeof buf, p)) out += buf;
+    rc = p ? pclose(p) : -1;
+    return nlohmann::json::parse(out, nullptr, false);
+}
+
+TEST(DriveLog, RecordedSessionReplaysToTheSameLearner) {
+    const std::string dir = temp_dir("log");
+    dh::SessionOptions o;
+    o.scenario = "loop";
+    o.teach_s = 10;
+    o.auto_s = 5;
+    o.storage_dir = dir + "/storage";
+    o.record = dir + "/drive";
+    o.trace = false;
+    const dh::SessionResult r = dh::run_session(o, brain());
+    ASSERT_TRUE(r.error.empty()) << r.error;
+    ASSERT_TRUE(std::filesystem::exists(dir + "/drive.sidx"));
+    EXPECT_EQ(std::filesystem::file_size(dir + "/drive.slog"), r.log_bytes);
+
+    int rc = -1;
+    const auto j = replay(o.record, rc);
+    ASSERT_FALSE(j.is_discarded());
+    EXPECT_EQ(rc, 0);
+    EXPECT_EQ(j["lessons"].get<std::uint64_t>(), r.lessons);
+    EXPECT_GE(j["frames"].get<int>(), 14 * 30);
+    EXPECT_GT(j["autonomous_steps"].get<int>(), 100);
+    EXPECT_GT(j["can_frames"].get<int>(), 2 * 14 * 30);  // telemetry and status every step
+    EXPECT_LT(j["vs_car_rmse"].get<double>(), 1e-6);     // the same learner, bit for bit
+    EXPECT_LT(j["lesson_rmse"].get<double>(), 0.3);
+
+    // Without its index the log is walked record by record, to the same result.
+    std::filesystem::remove(dir + "/drive.sidx");
+    const auto k = replay(o.record + ".slog", rc);
+    ASSERT_FALSE(k.is_discarded());
+    EXPECT_EQ(k["records"], j["records"]);
+    EXPECT_EQ(k["vs_car_rmse"], j["vs_car_rmse"]);
+}
+
+TEST(DriveLog, ReplayRefusesWhatIsNotADriveLog) {
+    const std::string dir = temp_dir("notlog");
+    {
+        std::FILE* f = std::fopen((dir + "/x.slog").c_str(), "wb");
+        std::fputs("hello", f);
+        std::fclose(f);
+    }
+    int rc = 0;
+    const std::string cmd = std::string(SOLAR_CLI) + " replay " + dir + "/x 2>&1";
+    FILE* p = popen(cmd.c_str(), "r");
+    std::string out;
+    char buf[512];
+    while (std::fgets(buf, sizeof buf, p)) out += buf;
+    rc = pclose(p);
+    EXPECT_NE(rc, 0);
+    EXPECT_NE(out.find("not a drive log"), std::string::npos) << out;
+}
+
+}  // namespace
+}  // namespace solar::drive::test
