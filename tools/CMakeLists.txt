@@ -14,3 +14,7 @@ target_link_libraries(solar-bench-core PRIVATE solar::core benchmark::benchmark 
 
 add_executable(solar-bench-sim bench/bench_sim.cpp)
 target_link_libraries(solar-bench-sim PRIVATE solar::host_sim benchmark::benchmark solar::warnings)
+
+add_executable(solar-bench-drive bench/bench_drive.cpp)
+target_link_libraries(solar-bench-drive PRIVATE solar::drive solar::host_sim benchmark::benchmark
+                      solar::warnings)

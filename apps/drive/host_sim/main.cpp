@@ -60,7 +60,7 @@ std::vector<std::pair<std::string, bool>> checks(const dh::SessionResult& r, con
         c.emplace_back(fmt::format("autonomy >= {:.0f} %", t.autonomy_pct),
                        r.autonomy_pct >= t.autonomy_pct);
     }
-    c.emplace_back(fmt::format("|offset| <= {:.0f} % of width", t.offset_share * 100),
+    c.emplace_back(fmt::format("mean abs offset <= {:.0f} % of width", t.offset_share * 100),
                    r.mean_abs_offset_m <= t.offset_share * r.road_width_m);
     if (r.fork_passages > 0)
         c.emplace_back(fmt::format("branch as commanded >= {:.0f} %", t.fork_share * 100),

@@ -23,5 +23,19 @@ TEST(ClosedLoop, LoopTenLapsAfterSixtySecondsOfTeaching) {
     EXPECT_LT(r.supervision_flag_pct, 5.0);  // on a road it knows, it does not ask for help
 }
 
+TEST(ClosedLoop, PersonFollowingStaysInTheDistanceBand) {
+    dh::SessionOptions o;
+    o.scenario = "person";
+    o.teach_s = 60;
+    o.auto_s = 180;
+    o.storage_dir = temp_dir("closed-person");
+    o.trace = false;
+    const dh::SessionResult r = dh::run_session(o, brain());
+    ASSERT_TRUE(r.error.empty()) << r.error;
+    EXPECT_TRUE(r.follows);
+    EXPECT_GE(r.auto_s, 179.0);
+    EXPECT_GE(r.follow_in_band_pct, 90.0);
+}
+
 }  // namespace
 }  // namespace solar::drive::test

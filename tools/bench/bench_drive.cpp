@@ -1,0 +1,119 @@
+// solar-bench-drive: time per drive-loop step at the drive configuration (apps/drive/
+// config.hpp): features, prediction (steering + throttle + regression + self-assessment),
+// a lesson, and the whole step on host_sim (which includes rendering the frame).
+#include <benchmark/benchmark.h>
+
+#include <memory>
+
+#include "drive/drive_loop.hpp"
+#include "solar/host_sim/board.hpp"
+#include "solar/host_sim/scenario.hpp"
+
+namespace {
+
+namespace hs = solar::host_sim;
+namespace drive = solar::drive;
+namespace cfg = solar::drive::config;
+
+drive::Brain g_brain;
+
+std::unique_ptr<hs::HostSimBoard::Devices> world(double hand_over_s) {
+    std::string error;
+    auto sc = hs::load_scenario(hs::resolve_scenario("loop"), error);
+    if (!sc) std::abort();
+    sc->duration_s = 1e5;
+    sc->teacher.hand_over_s = hand_over_s;
+    return std::make_unique<hs::HostSimBoard::Devices>(std::move(*sc), "/tmp/solar-bench-drive");
+}
+
+drive::Settings settings(const hs::HostSimBoard::Devices& d) {
+    drive::Settings s;
+    s.safety.frame_period_ns = d.sim.frame_period_ns();
+    s.roi_top_row = static_cast<int>(std::ceil(d.sim.renderer().horizon_row())) + 2;
+    s.save_period_ns = 1'000'000 * solar::hal::kNsPerS;  // saving is not what is timed here
+    return s;
+}
+
+// A taught learner and a current frame, for the part benchmarks.
+struct Taught {
+    std::unique_ptr<hs::HostSimBoard::Devices> d = world(1e9);
+    solar::hal::Frame frame{};
+    int top = 0;
+    Taught() {
+        g_brain.reset();
+        drive::DriveLoop<hs::HostSimBoard> loop(*d, g_brain, settings(*d));
+        (void)loop.boot();
+        while (d->sim.now_s() < 30) (void)loop.step();
+        frame = *loop.frame();
+        top = settings(*d).roi_top_row;
+    }
+};
+
+void BM_Features(benchmark::State& state) {
+    static Taught t;
+    for (auto _ : state) {
+        g_brain.features.compute(
+            {t.frame.data, t.frame.width, t.frame.height, t.frame.stride_bytes, 1}, t.top);
+        benchmark::DoNotOptimize(g_brain.features.input.count);
+    }
+}
+BENCHMARK(BM_Features);
+
+void BM_PredictSteerThrottle(benchmark::State& state) {
+    static Taught t;
+    g_brain.features.compute({t.frame.data, t.frame.width, t.frame.height, t.frame.stride_bytes, 1},
+                             t.top);
+    const solar::channels::Encoder<solar::channels::Cos2Basis, cfg::SteerLayout> enc(
+        cfg::SteerLayout(-1.f, 1.f));
+    for (auto _ : state) {
+        solar::channels::Dense<float, cfg::kSteerChannels> u;
+        solar::channels::Dense<float, cfg::kThrottleChannels> ut;
+        g_brain.steer.predict(g_brain.features.input, u);
+        g_brain.throttle.predict(g_brain.features.input, ut);
+        const auto sel = solar::learn::select_mode<cfg::kModes>(enc.layout(), u);
+        const float y = g_brain.regression.refine(sel.mode(), u, g_brain.features.thumb, 0.f);
+        const auto act = solar::learn::output_from<float, cfg::kSteerChannels>(enc.encode(y));
+        benchmark::DoNotOptimize(g_brain.steer.match(g_brain.features.input, act));
+    }
+}
+BENCHMARK(BM_PredictSteerThrottle);
+
+void BM_Lesson(benchmark::State& state) {
+    static Taught t;
+    const solar::channels::Encoder<solar::channels::Cos2Basis, cfg::SteerLayout> enc(
+        cfg::SteerLayout(-1.f, 1.f));
+    const solar::channels::Encoder<solar::channels::Cos2Basis, cfg::ThrottleLayout> tenc(
+        cfg::ThrottleLayout(0.f, 1.f));
+    const auto u = solar::learn::output_from<float, cfg::kSteerChannels>(enc.encode(0.1f));
+    const auto ut = solar::learn::output_from<float, cfg::kThrottleChannels>(tenc.encode(0.5f));
+    for (auto _ : state) {
+        g_brain.steer.update(g_brain.features.input, u);
+        g_brain.throttle.update(g_brain.features.input, ut);
+        g_brain.regression.train(g_brain.features.thumb, 0.1f, u);
+    }
+}
+BENCHMARK(BM_Lesson);
+
+// The whole step on the simulated car: teaching (features + predict + lesson) or driving
+// (features + predict), plus host_sim's physics and rendering of the next frame.
+void step_bench(benchmark::State& state, double hand_over_s) {
+    auto d = world(hand_over_s);
+    g_brain.reset();
+    drive::DriveLoop<hs::HostSimBoard> loop(*d, g_brain, settings(*d));
+    (void)loop.boot();
+    while (d->sim.now_s() < 61) (void)loop.step();
+    for (auto _ : state) benchmark::DoNotOptimize(loop.step().out_steer);
+    state.counters["bytes_learner"] = static_cast<double>(sizeof(drive::Brain));
+}
+void BM_LoopStepTeaching(benchmark::State& s) {
+    step_bench(s, 1e9);
+}
+void BM_LoopStepAutonomous(benchmark::State& s) {
+    step_bench(s, 60);
+}
+BENCHMARK(BM_LoopStepTeaching);
+BENCHMARK(BM_LoopStepAutonomous);
+
+}  // namespace
+
+BENCHMARK_MAIN();
