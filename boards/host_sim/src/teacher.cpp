@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 
 namespace solar::host_sim {
 
@@ -261,15 +262,24 @@ void Teacher::update(double t_s, const Vehicle& car, const std::array<double, 2>
     out_ = c;
 }
 
+namespace {
+
+// Distance from the car's centre to the person, and the person's bearing from its heading.
+std::pair<double, double> person_seen(const Vehicle& car, const std::array<double, 2>& person) {
+    const VehicleState& st = car.state();
+    const Pose2 cam = car.centre_pose();
+    return {std::hypot(person[0] - cam.x_m, person[1] - cam.y_m),
+            wrap_angle(std::atan2(person[1] - st.pose.y_m, person[0] - st.pose.x_m) -
+                       st.pose.heading_rad)};
+}
+
+}  // namespace
+
 bool Teacher::in_danger(const Vehicle& car, const std::array<double, 2>* person) const {
     const VehicleState& st = car.state();
     if (spec_.mode == TeacherSpec::Mode::kFollow) {
         if (!person) return false;
-        const Pose2 cam = car.centre_pose();
-        const double dist = std::hypot((*person)[0] - cam.x_m, (*person)[1] - cam.y_m);
-        const double bearing =
-            wrap_angle(std::atan2((*person)[1] - st.pose.y_m, (*person)[0] - st.pose.x_m) -
-                       st.pose.heading_rad);
+        const auto [dist, bearing] = person_seen(car, *person);
         return dist < spec_.follow_m - 0.9 || dist > spec_.follow_m + 2.0 ||
                std::abs(bearing) > 0.9;
     }
@@ -293,11 +303,7 @@ bool Teacher::calm(const Vehicle& car, const std::array<double, 2>* person) cons
     const VehicleState& st = car.state();
     if (spec_.mode == TeacherSpec::Mode::kFollow) {
         if (!person) return true;
-        const Pose2 cam = car.centre_pose();
-        const double dist = std::hypot((*person)[0] - cam.x_m, (*person)[1] - cam.y_m);
-        const double bearing =
-            wrap_angle(std::atan2((*person)[1] - st.pose.y_m, (*person)[0] - st.pose.x_m) -
-                       st.pose.heading_rad);
+        const auto [dist, bearing] = person_seen(car, *person);
         return std::abs(dist - spec_.follow_m) < spec_.follow_band_m && std::abs(bearing) < 0.2;
     }
     const RoadPoint p = sc_.roads.nearest(st.pose.x_m, st.pose.y_m);
