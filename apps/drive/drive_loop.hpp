@@ -100,9 +100,8 @@ public:
         r.throttle = load_model_file(d_.storage, kThrottleModelName, b_.throttle,
                                      b_.throttle_scratch, b_.buffer);
         if (r.throttle.state != ModelState::kLoaded) b_.throttle.reset(config::throttle_params());
-        boot_ns_ = d_.clock.now_ns();
-        last_frame_ns_ = boot_ns_;
-        last_save_ns_ = boot_ns_;
+        last_frame_ns_ = d_.clock.now_ns();  // the camera's silence is counted from boot
+        last_save_ns_ = last_frame_ns_;
         return r;
     }
 
@@ -392,7 +391,7 @@ private:
     LoopCounters counters_;
     can::RoutePrior route_ = can::RoutePrior::kNone;
     double speed_limit_mps_ = 0;
-    hal::StampNs boot_ns_ = 0, last_frame_ns_ = 0, last_step_ns_ = 0, last_save_ns_ = 0;
+    hal::StampNs last_frame_ns_ = 0, last_step_ns_ = 0, last_save_ns_ = 0;
     hal::StampNs last_out_ns_ = 0;
     double out_steer_ = 0, out_throttle_ = 0;
     int unsure_run_ = 0, sure_run_ = 0;

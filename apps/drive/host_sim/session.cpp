@@ -85,13 +85,14 @@ SessionResult run_session(const SessionOptions& o, Brain& brain, const StepHook&
     }
     auto dev = std::make_unique<Devices>(std::move(*sc), o.storage_dir, true);
     hs::Simulation& sim = dev->sim;
-    auto loop = std::make_unique<Loop>(*dev, brain, settings_for(*dev));
+    const Settings settings = settings_for(*dev);
+    auto loop = std::make_unique<Loop>(*dev, brain, settings);
     res.boot = loop->boot();
     std::unique_ptr<log::Writer> rec;
     if (!o.record.empty()) {
         rec = std::make_unique<log::Writer>();
         const auto& cam = sim.scenario().camera;
-        const Settings st = settings_for(*dev);
+        const Settings& st = settings;
         log::Header h{cam.width,
                       cam.height,
                       static_cast<std::uint8_t>(cam.rgb ? 3 : 1),
