@@ -14,7 +14,7 @@ using Scalar = float;
 // the local regressions read its 16 x 8 thumbnail (ALGORITHMS.md 5; measured in
 // `solar experiment steer`).
 inline constexpr int kGridW = 32, kGridH = 16, kPixelChannels = 7;
-using Features = features::RoadFeatures<kGridW, kGridH, kPixelChannels, true>;  // gain-normalised
+using Features = features::RoadFeatures<kGridW, kGridH, kPixelChannels, true, true>;
 inline constexpr int kInputs = Features::kInputs;
 inline constexpr int kRowsBelowHorizon = 2;  // the region starts this far below the horizon
 

@@ -53,10 +53,13 @@ void area_spans(int n_src, std::array<Span, static_cast<std::size_t>(NDst)>& out
 template <int W, int H>
 using Grid = std::array<float, static_cast<std::size_t>(W) * H>;
 
-// Mean intensity (0..255) of each of W x H cells of the rows [top_row, height) of `img`.
-// Returns false (and leaves `out` alone) for an unusable image or ROI.
-template <int W, int H>
-bool area_downsample(const ImageView& img, int top_row, Grid<W, H>& out) noexcept {
+// Cell means of C per-pixel values (`pixel(p, vals)` writes C floats for the pixel at p) over
+// the W x H cells of the rows [top_row, height) of `img`. False (`out` untouched) for an
+// unusable image or ROI.
+template <int W, int H, int C, class PixelFn>
+bool area_downsample_with(const ImageView& img, int top_row,
+                          const std::array<Grid<W, H>*, static_cast<std::size_t>(C)>& out,
+                          PixelFn pixel) noexcept {
     if (!img.valid() || top_row < 0 || img.height - top_row < H || img.width < W) return false;
     std::array<Span, static_cast<std::size_t>(W)> xs{};
     std::array<Span, static_cast<std::size_t>(H)> ys{};
@@ -64,59 +67,107 @@ bool area_downsample(const ImageView& img, int top_row, Grid<W, H>& out) noexcep
     area_spans<H>(img.height - top_row, ys);
     const float cell_area =
         static_cast<float>(img.width) / W * (static_cast<float>(img.height - top_row) / H);
-    auto luma = [&](const std::uint8_t* p) noexcept -> float {
-        if (img.channels == 1) return p[0];
-        return 0.299f * p[0] + 0.587f * p[1] + 0.114f * p[2];  // BT.601, as OpenCV's RGB2GRAY
-    };
     for (int cy = 0; cy < H; ++cy) {
         const Span& sy = ys[static_cast<std::size_t>(cy)];
-        std::array<float, static_cast<std::size_t>(W)> acc{};
+        std::array<std::array<float, static_cast<std::size_t>(C)>, static_cast<std::size_t>(W)>
+            acc{};
         for (int y = sy.first; y <= sy.last; ++y) {
             const float wy = y == sy.first ? sy.w_first : (y == sy.last ? sy.w_last : 1.f);
             const std::uint8_t* row =
                 img.data + static_cast<std::ptrdiff_t>(top_row + y) * img.stride_bytes;
             for (int cx = 0; cx < W; ++cx) {
                 const Span& sx = xs[static_cast<std::size_t>(cx)];
-                float sum = 0;
+                std::array<float, static_cast<std::size_t>(C)> sum{};
                 for (int x = sx.first; x <= sx.last; ++x) {
                     const float wx = x == sx.first ? sx.w_first : (x == sx.last ? sx.w_last : 1.f);
-                    sum += wx * luma(row + x * img.channels);
+                    std::array<float, static_cast<std::size_t>(C)> v{};
+                    pixel(row + x * img.channels, v.data());
+                    for (std::size_t c = 0; c < v.size(); ++c) sum[c] += wx * v[c];
                 }
-                acc[static_cast<std::size_t>(cx)] += wy * sum;
+                for (std::size_t c = 0; c < sum.size(); ++c)
+                    acc[static_cast<std::size_t>(cx)][c] += wy * sum[c];
             }
         }
         for (int cx = 0; cx < W; ++cx)
-            out[static_cast<std::size_t>(cy * W + cx)] =
-                acc[static_cast<std::size_t>(cx)] / cell_area;
+            for (std::size_t c = 0; c < static_cast<std::size_t>(C); ++c)
+                (*out[c])[static_cast<std::size_t>(cy * W + cx)] =
+                    acc[static_cast<std::size_t>(cx)][c] / cell_area;
     }
     return true;
 }
 
-// The learner's view of one frame: every cell of a W x H grid coded in Pix channels over
-// 0..255 (sparse, 3 active per cell), and a (W/2) x (H/2) thumbnail in 0..1 plus a bias term.
-// With NormaliseGain the grid is scaled to a mean of kGainMean first, so a brighter or darker
-// scene (sun, cloud, exposure) gives the same features.
-template <int W, int H, int Pix, bool NormaliseGain = false>
+// Mean intensity (0..255) of each of W x H cells of the rows [top_row, height) of `img`
+// (RGB is converted to luma first, BT.601 as OpenCV's RGB2GRAY).
+template <int W, int H>
+bool area_downsample(const ImageView& img, int top_row, Grid<W, H>& out) noexcept {
+    const int n = img.channels;
+    return area_downsample_with<W, H, 1>(img, top_row, {&out},
+                                         [n](const std::uint8_t* p, float* v) noexcept {
+                                             v[0] = n == 1 ? p[0]
+                                                           : 0.299f * p[0] + 0.587f * p[1] +
+                                                                 0.114f * p[2];
+                                         });
+}
+
+// Mean R, G and B (0..255) of each cell; false unless `img` has 3 channels.
+template <int W, int H>
+bool area_downsample_rgb(const ImageView& img, int top_row, Grid<W, H>& r, Grid<W, H>& g,
+                         Grid<W, H>& b) noexcept {
+    if (img.channels != 3) return false;
+    return area_downsample_with<W, H, 3>(img, top_row, {&r, &g, &b},
+                                         [](const std::uint8_t* p, float* v) noexcept {
+                                             v[0] = p[0], v[1] = p[1], v[2] = p[2];
+                                         });
+}
+
+// Chromaticity of a cell from its mean colour, unchanged when light scales R, G and B
+// alike (shadows, exposure): excess green (2G - R - B) / (R + G + B) (grass against a grey
+// road) and (R - B) / (R + G + B) (warm against cold: dirt, cones). 0 for a black cell.
+struct Chroma {
+    float excess_green = 0, red_blue = 0;
+    static constexpr float kDark = 12.f;  // R + G + B below this: too dark to tell a colour
+    [[nodiscard]] static Chroma of(float r, float g, float b) noexcept {
+        const float sum = r + g + b;
+        if (!(sum >= kDark)) return {};
+        return {(2.f * g - r - b) / sum, (r - b) / sum};
+    }
+};
+
+// The learner's view of one frame: every cell of a W x H grid coded in Pix channels (sparse,
+// 3 active per cell and plane), and a (W/2) x (H/2) thumbnail per thumbnail plane in 0..1 plus
+// a bias term for the local regressions.
+// - Plane 0 is luma over 0..255. With NormaliseGain it is scaled to a mean of kGainMean
+//   first, so a brighter or darker scene (sun, cloud, exposure) gives the same features.
+// - With WithChroma two more planes follow: excess green and red-blue chromaticity (Chroma,
+//   each over kChromaLo..kChromaHi), which shadows do not change; the thumbnail then holds
+//   luma and excess green. A luma-only camera gives chroma 0 everywhere (no information).
+template <int W, int H, int Pix, bool NormaliseGain = false, bool WithChroma = false>
 struct RoadFeatures {
     static constexpr float kGainMean = 110.f;
+    static constexpr float kChromaLo = -0.4f, kChromaHi = 0.6f;
     static_assert(W % 2 == 0 && H % 2 == 0, "the thumbnail halves the grid");
     static constexpr int kCells = W * H;
-    static constexpr int kInputs = kCells * Pix;
+    static constexpr int kPlanes = WithChroma ? 3 : 1;
+    static constexpr int kInputs = kCells * Pix * kPlanes;
     static constexpr int kThumbW = W / 2, kThumbH = H / 2;
-    static constexpr int kRegressors = kThumbW * kThumbH + 1;
-    using Input = learn::SparseInput<float, kInputs, 3 * kCells>;
+    static constexpr int kThumbPlanes = 1;
+    static constexpr int kRegressors = kThumbW * kThumbH * kThumbPlanes + 1;
+    using Input = learn::SparseInput<float, kInputs, 3 * kCells * kPlanes>;
     using Thumb = Eigen::Matrix<float, kRegressors, 1>;
 
-    Grid<W, H> grid{};
+    Grid<W, H> grid{};                          // luma (after gain normalisation)
+    Grid<W, H> excess_green{}, red_blue{};      // chromaticity (WithChroma only)
     Input input;
     Thumb thumb = Thumb::Zero();
 
-    // Fills all three from `img`, cells taken from the rows below `top_row`.
+    // Fills everything from `img`, cells taken from the rows below `top_row`.
     bool compute(const ImageView& img, int top_row) noexcept {
         static constexpr channels::Encoder<channels::Cos2Basis, channels::LinearLayout<float, Pix>>
             kPixel{{0.f, 255.f}};
+        static constexpr channels::Encoder<channels::Cos2Basis, channels::LinearLayout<float, Pix>>
+            kChromaCode{{kChromaLo, kChromaHi}};
         input.clear();
-        if (!area_downsample<W, H>(img, top_row, grid)) {
+        if (!downsample(img, top_row)) {
             input.valid = false;
             return false;
         }
@@ -128,18 +179,55 @@ struct RoadFeatures {
         }
         for (int i = 0; i < kCells; ++i)
             input.add(kPixel.encode(grid[static_cast<std::size_t>(i)]), i * Pix);
-        // Averaging 2 x 2 equal cells is the area downsampling of the same rows to half size.
-        for (int ty = 0; ty < kThumbH; ++ty)
-            for (int tx = 0; tx < kThumbW; ++tx) {
-                const auto at = [&](int x, int y) {
-                    return grid[static_cast<std::size_t>(y * W + x)];
-                };
-                const float m = at(2 * tx, 2 * ty) + at(2 * tx + 1, 2 * ty) +
-                                at(2 * tx, 2 * ty + 1) + at(2 * tx + 1, 2 * ty + 1);
-                thumb(ty * kThumbW + tx) = m / (4.f * 255.f);
+        if constexpr (WithChroma) {
+            for (int i = 0; i < kCells; ++i) {
+                const auto c = static_cast<std::size_t>(i);
+                input.add(kChromaCode.encode(excess_green[c]), (kCells + i) * Pix);
+                input.add(kChromaCode.encode(red_blue[c]), (2 * kCells + i) * Pix);
             }
+        }
+        if constexpr (!WithChroma) thumbnail(grid, 0, [](float v) { return v / 255.f; });
+        if constexpr (WithChroma)
+            thumbnail(excess_green, 0, [](float v) {
+                return std::clamp((v - kChromaLo) / (kChromaHi - kChromaLo), 0.f, 1.f);
+            });
         thumb(kRegressors - 1) = 1.f;
         return input.valid;
+    }
+
+private:
+    bool downsample(const ImageView& img, int top_row) noexcept {
+        if constexpr (WithChroma) {
+            if (img.channels == 3) {
+                Grid<W, H>& r = excess_green;  // R, G, B in the chroma grids and the luma grid
+                Grid<W, H>& g = grid;
+                Grid<W, H>& b = red_blue;
+                if (!area_downsample_rgb<W, H>(img, top_row, r, g, b)) return false;
+                for (std::size_t i = 0; i < grid.size(); ++i) {
+                    const float rr = r[i], gg = g[i], bb = b[i];
+                    const Chroma c = Chroma::of(rr, gg, bb);
+                    grid[i] = 0.299f * rr + 0.587f * gg + 0.114f * bb;  // BT.601 luma
+                    excess_green[i] = c.excess_green;
+                    red_blue[i] = c.red_blue;
+                }
+                return true;
+            }
+            excess_green.fill(0.f);
+            red_blue.fill(0.f);
+        }
+        return area_downsample<W, H>(img, top_row, grid);
+    }
+
+    // Averaging 2 x 2 equal cells is the area downsampling of the same rows to half size.
+    template <class Scale>
+    void thumbnail(const Grid<W, H>& g, int offset, Scale scale) noexcept {
+        for (int ty = 0; ty < kThumbH; ++ty)
+            for (int tx = 0; tx < kThumbW; ++tx) {
+                const auto at = [&](int x, int y) { return g[static_cast<std::size_t>(y * W + x)]; };
+                const float m = at(2 * tx, 2 * ty) + at(2 * tx + 1, 2 * ty) +
+                                at(2 * tx, 2 * ty + 1) + at(2 * tx + 1, 2 * ty + 1);
+                thumb(offset + ty * kThumbW + tx) = scale(m / 4.f);
+            }
     }
 };
 
