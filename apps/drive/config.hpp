@@ -46,13 +46,9 @@ using SteerRegression = learn::LocalRegression<kSteerChannels, Features::kRegres
     p.coherence_low = 0.01;
     return p;
 }
-// Throttle: no KL weighting. A steady speed makes every column equal to the output
-// marginal, and KL weights of zero would silence the whole prediction.
-[[nodiscard]] constexpr learn::Params throttle_params() noexcept {
-    learn::Params p = learner_params();
-    p.weighting = learn::Weighting::kNone;
-    return p;
-}
+// Throttle: KL weighting as the steering. While the speed has been constant every column is
+// the output marginal, no input is specific and all vote alike (QHebb::predict).
+[[nodiscard]] constexpr learn::Params throttle_params() noexcept { return learner_params(); }
 inline constexpr Scalar kRegressionForgetting = 1;      // RLS: never forgets
 inline constexpr Scalar kRegressionPriorVariance = 10;  // initial P = 10 I
 

@@ -225,9 +225,10 @@ public:
     }
 
 private:
+    // Luma and RGB frames; the features do not read YUYV yet (2 bytes per pixel makes the view
+    // invalid, so such a frame gives no features: no prediction, no lesson).
     [[nodiscard]] static features::ImageView view(const hal::Frame& f) noexcept {
-        return {f.data, f.width, f.height, f.stride_bytes,
-                f.format == hal::PixelFormat::kLuma8 ? 1 : 3};
+        return {f.data, f.width, f.height, f.stride_bytes, hal::bytes_per_pixel(f.format)};
     }
 
     void receive_can(Inputs& in, hal::StampNs now_ns) noexcept {

@@ -45,27 +45,28 @@ std::string machine() {
                        u.machine);
 }
 
-// Which thresholds of the acceptance list apply to a scenario, and whether they hold.
+// The thresholds of the acceptance list (issue [4], item 9) that apply to a scenario, and
+// whether they hold. A scenario of your own is held to the loop's.
 std::vector<std::pair<std::string, bool>> checks(const dh::SessionResult& r, const Thresholds& t) {
     std::vector<std::pair<std::string, bool>> c;
     if (r.follows) {
         c.emplace_back(fmt::format("in band >= {:.0f} %", t.follow_pct),
                        r.follow_in_band_pct >= t.follow_pct);
-        return c;
-    }
-    if (r.scenario == "lighting") {
+    } else if (r.scenario == "fork") {
+        c.emplace_back(fmt::format("branch as commanded >= {:.0f} %", t.fork_share * 100),
+                       r.fork_passages > 0 && r.fork_correct >= t.fork_share * r.fork_passages);
+        c.emplace_back("never between the branches (0 s off-road)", r.offroad_s == 0);
+    } else if (r.scenario == "obstacle") {
+        c.emplace_back("no collision", r.collisions == 0);
+    } else if (r.scenario == "lighting") {
         c.emplace_back(fmt::format("autonomy >= {:.0f} %", t.lighting_autonomy_pct),
                        r.autonomy_pct >= t.lighting_autonomy_pct);
     } else {
         c.emplace_back(fmt::format("autonomy >= {:.0f} %", t.autonomy_pct),
                        r.autonomy_pct >= t.autonomy_pct);
+        c.emplace_back(fmt::format("mean abs offset <= {:.0f} % of width", t.offset_share * 100),
+                       r.mean_abs_offset_m <= t.offset_share * r.road_width_m);
     }
-    c.emplace_back(fmt::format("mean abs offset <= {:.0f} % of width", t.offset_share * 100),
-                   r.mean_abs_offset_m <= t.offset_share * r.road_width_m);
-    if (r.fork_passages > 0)
-        c.emplace_back(fmt::format("branch as commanded >= {:.0f} %", t.fork_share * 100),
-                       r.fork_correct >= t.fork_share * r.fork_passages);
-    if (r.scenario == "obstacle") c.emplace_back("no collision", r.collisions == 0);
     return c;
 }
 

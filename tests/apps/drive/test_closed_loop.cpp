@@ -6,14 +6,20 @@
 namespace solar::drive::test {
 namespace {
 
-TEST(ClosedLoop, LoopTenLapsAfterSixtySecondsOfTeaching) {
+// 60 s of teaching on a bundled scenario, then `laps` laps (or `auto_s` seconds) on its own.
+dh::SessionResult drive(const std::string& scenario, int laps, double auto_s = 0) {
     dh::SessionOptions o;
-    o.scenario = "loop";
+    o.scenario = scenario;
     o.teach_s = 60;
-    o.laps = 10;
-    o.storage_dir = temp_dir("closed-loop");
+    o.laps = laps;
+    o.auto_s = auto_s;
+    o.storage_dir = temp_dir("closed-" + scenario);
     o.trace = false;
-    const dh::SessionResult r = dh::run_session(o, brain());
+    return dh::run_session(o, brain());
+}
+
+TEST(ClosedLoop, LoopTenLapsAfterSixtySecondsOfTeaching) {
+    const dh::SessionResult r = drive("loop", 10);
     ASSERT_TRUE(r.error.empty()) << r.error;
     EXPECT_GE(r.laps, 10);
     EXPECT_GE(r.autonomy_pct, 99.0);
@@ -23,14 +29,16 @@ TEST(ClosedLoop, LoopTenLapsAfterSixtySecondsOfTeaching) {
     EXPECT_LT(r.supervision_flag_pct, 5.0);  // on a road it knows, it does not ask for help
 }
 
+TEST(ClosedLoop, LightingChangesAndShadowsKeepAutonomyAboveNinetyFivePercent) {
+    const dh::SessionResult r = drive("lighting", 10);
+    ASSERT_TRUE(r.error.empty()) << r.error;
+    EXPECT_GE(r.laps, 10);
+    EXPECT_GE(r.autonomy_pct, 95.0);
+    EXPECT_EQ(r.offroad_s, 0.0);
+}
+
 TEST(ClosedLoop, PersonFollowingStaysInTheDistanceBand) {
-    dh::SessionOptions o;
-    o.scenario = "person";
-    o.teach_s = 60;
-    o.auto_s = 180;
-    o.storage_dir = temp_dir("closed-person");
-    o.trace = false;
-    const dh::SessionResult r = dh::run_session(o, brain());
+    const dh::SessionResult r = drive("person", 0, 180);
     ASSERT_TRUE(r.error.empty()) << r.error;
     EXPECT_TRUE(r.follows);
     EXPECT_GE(r.auto_s, 179.0);

@@ -130,6 +130,58 @@ TEST(RoadFeatures, GainNormalisationMakesBrightnessIrrelevant) {
     EXPECT_GT(plain_worst, 20.f);
 }
 
+TEST(RoadFeatures, ChromaTellsGrassFromGreyRoadAndIgnoresShadows) {
+    // Left half grey road (R = G = B), right half grass; then a shadow halves the light on the
+    // middle columns. Luma changes under the shadow, the chroma planes do not.
+    const int w = 160, h = 120, top = 40;
+    std::vector<std::uint8_t> lit(static_cast<std::size_t>(w * h * 3));
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            std::uint8_t* p = &lit[static_cast<std::size_t>((y * w + x) * 3)];
+            const bool grass = x >= w / 2;
+            p[0] = grass ? 88 : 120, p[1] = grass ? 128 : 120, p[2] = grass ? 60 : 120;
+        }
+    auto shaded = lit;
+    for (int y = 0; y < h; ++y)
+        for (int x = w / 4; x < 3 * w / 4; ++x)
+            for (int c = 0; c < 3; ++c) {
+                std::uint8_t& v = shaded[static_cast<std::size_t>((y * w + x) * 3 + c)];
+                v = static_cast<std::uint8_t>(v / 2);
+            }
+    using F = solar::features::RoadFeatures<32, 16, 7, false, true>;
+    static_assert(F::kInputs == 3 * 32 * 16 * 7);
+    F a, b;
+    ASSERT_TRUE(a.compute({lit.data(), w, h, w * 3, 3}, top));
+    ASSERT_TRUE(b.compute({shaded.data(), w, h, w * 3, 3}, top));
+    EXPECT_NEAR(a.excess_green[0], 0.f, 1e-6);                     // road
+    EXPECT_NEAR(a.excess_green[31], (256.f - 148.f) / 276.f, 1e-4);  // grass
+    EXPECT_NEAR(a.red_blue[31], 28.f / 276.f, 1e-4);
+    float chroma_worst = 0, luma_worst = 0;
+    for (std::size_t i = 0; i < a.grid.size(); ++i) {
+        chroma_worst = std::max({chroma_worst, std::abs(a.excess_green[i] - b.excess_green[i]),
+                                 std::abs(a.red_blue[i] - b.red_blue[i])});
+        luma_worst = std::max(luma_worst, std::abs(a.grid[i] - b.grid[i]));
+    }
+    EXPECT_LT(chroma_worst, 0.01f);  // 8-bit rounding of the halved values only
+    EXPECT_GT(luma_worst, 40.f);
+    // The thumbnail is excess green, scaled from kChromaLo..kChromaHi to 0..1.
+    EXPECT_NEAR(a.thumb(0), (0.f - F::kChromaLo) / (F::kChromaHi - F::kChromaLo), 1e-5);
+    EXPECT_EQ(a.thumb(F::kRegressors - 1), 1.f);
+    EXPECT_LE(a.input.count, 3 * 32 * 16 * 3);  // three planes, at most 3 channels per cell each
+    EXPECT_GE(a.input.count, 2 * 32 * 16 * 3);
+}
+
+TEST(RoadFeatures, ChromaFromALumaCameraSaysNothing) {
+    const int w = 160, h = 120;
+    const auto img = noise_image(w, h, 13);
+    solar::features::RoadFeatures<32, 16, 7, false, true> f;
+    ASSERT_TRUE(f.compute({img.data(), w, h, w, 1}, 40));
+    for (std::size_t i = 0; i < f.grid.size(); ++i) {
+        EXPECT_EQ(f.excess_green[i], 0.f);
+        EXPECT_EQ(f.red_blue[i], 0.f);
+    }
+}
+
 #ifdef SOLAR_TEST_OPENCV
 TEST(AreaDownsample, AgreesWithOpenCvInterArea) {
     const int w = 160, h = 120, top = 61;

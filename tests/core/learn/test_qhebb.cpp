@@ -215,5 +215,27 @@ TEST(QHebbWeighting, DivergenceWeightsInformativeColumnsOverUninformativeOnes) {
     EXPECT_GT(learner->column_weight(informative), 5 * learner->column_weight(sky));
 }
 
+TEST(QHebbWeighting, DivergenceStillPredictsAnOutputThatHasNeverChanged) {
+    // A car that has only ever driven at one speed: every column is the output marginal, so all
+    // KL weights are 0. The prediction must still be that speed, not empty.
+    Params p;
+    p.weighting = Weighting::kDivergence;
+    auto learner = std::make_unique<Learner>();
+    learner->reset(p);
+    std::mt19937_64 rng(5);
+    std::uniform_real_distribution<double> unit(0.0, 1.0);
+    const Out speed = output_from<double, kK>(kOutEnc.encode(0.3));
+    for (int n = 0; n < 500; ++n)
+        learner->update(features({unit(rng), unit(rng), unit(rng), unit(rng)}), speed);
+    const In v = features({0.2, 0.4, 0.6, 0.8});
+    for (int e = 0; e < v.count; ++e)
+        EXPECT_NEAR(learner->column_weight(v.index[static_cast<std::size_t>(e)]), 0.0, 1e-9);
+    Learner::Output u;
+    ASSERT_TRUE(learner->predict(v, u));
+    const auto modes = ch::decode_local<1>(kOutEnc.layout(), u);
+    ASSERT_FALSE(modes.empty());
+    EXPECT_NEAR(modes.strongest().value, 0.3, 1e-6);
+}
+
 }  // namespace
 }  // namespace solar::learn::test

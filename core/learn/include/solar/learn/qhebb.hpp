@@ -135,22 +135,15 @@ public:
     }
 
     // û = Σ_j w_j v_j C(:, j) over the active inputs. False (and û = 0) for a refused input.
+    // If no active input is specific (all weights 0: with KL weighting, an output that has
+    // always been the same), every input votes with weight 1 instead of û being empty.
     template <class In>
     bool predict(const In& v, Output& u) const noexcept {
         u.setZero();
         if (!v.valid) return false;
-        for (int e = 0; e < v.count; ++e) {
-            const int j = v.index[static_cast<std::size_t>(e)];
-            S f = weight_[static_cast<std::size_t>(j)] * v.value[static_cast<std::size_t>(e)];
-            if (params_.normalise_columns) {
-                const S cs = colsum_[static_cast<std::size_t>(j)];
-                if (!(cs > S{0})) continue;
-                f /= cs;
-            }
-            if (f == S{0}) continue;
-            const S* col = &root_[at(0, j)];
-            for (int k = 0; k < K; ++k) u(k) += f * col[k];
-        }
+        accumulate_prediction(v, u, true);
+        if (params_.weighting != Weighting::kNone && !(u.sum() > S{0}))
+            accumulate_prediction(v, u, false);
         if (!params_.normalise_columns) u *= power_.root(s_);
         if (params_.marginal_power > 0) {
             S total{0};
@@ -164,6 +157,27 @@ public:
         }
         return true;
     }
+
+private:
+    template <class In>
+    void accumulate_prediction(const In& v, Output& u, bool weighted) const noexcept {
+        u.setZero();
+        for (int e = 0; e < v.count; ++e) {
+            const int j = v.index[static_cast<std::size_t>(e)];
+            S f = (weighted ? weight_[static_cast<std::size_t>(j)] : S{1}) *
+                  v.value[static_cast<std::size_t>(e)];
+            if (params_.normalise_columns) {
+                const S cs = colsum_[static_cast<std::size_t>(j)];
+                if (!(cs > S{0})) continue;
+                f /= cs;
+            }
+            if (f == S{0}) continue;
+            const S* col = &root_[at(0, j)];
+            for (int k = 0; k < K; ++k) u(k) += f * col[k];
+        }
+    }
+
+public:
 
     // Self-assessment (ALGORITHMS.md 4): how well the observed input matches the input this
     // action is expected with, v̂ = Σ_k a_k C(k, :) / ‖C(k, :)‖; cosine in [0, 1]. The reverse
