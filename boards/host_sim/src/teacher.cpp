@@ -104,6 +104,21 @@ std::string Teacher::choose_branch(const Road& fork) {
     return label;
 }
 
+void Teacher::keep_to_the_cars_side(const Vehicle& car) {
+    // Taking over near an obstacle, a person passes it on the side the car is heading for
+    // rather than crossing in front of it.
+    const VehicleState& st = car.state();
+    const RoadPoint here = sc_.roads.nearest(st.pose.x_m, st.pose.y_m);
+    const double herr = wrap_angle(st.pose.heading_rad - here.heading_rad);
+    for (ObstacleOnRoad& o : obstacles_) {
+        if (t_s_ < o.appear_s || o.road != here.road) continue;
+        const double d = o.s_m - here.s_m;
+        if (d <= 0 || d >= 8) continue;
+        const double lateral_m = here.offset_m + std::sin(herr) * d - o.offset_m;  // there
+        if (std::abs(lateral_m) > 0.02) o.side = lateral_m > 0 ? 1 : -1;
+    }
+}
+
 double Teacher::obstacle_offset(double target_ahead_m, double car_s_m) {
     const int road = tracker_.road();
     const double len = sc_.roads.roads[static_cast<std::size_t>(road)].length_m();
@@ -237,15 +252,19 @@ void Teacher::update(double t_s, const Vehicle& car, const std::array<double, 2>
     if (spec_.hand_over_s >= 0 && t_s >= spec_.hand_over_s) safety_ = true;
     if (safety_) {
         // Watch the car; take over before it gets into trouble, hand back once calm.
-        if (!intervening_ && in_danger(car, person)) {
+        const bool obstacle = spec_.mode != TeacherSpec::Mode::kFollow && obstacle_ahead(car);
+        if (!intervening_ && (obstacle || in_danger(car, person))) {
             intervening_ = true;
             ++interventions_;
             calm_s_ = 0;
+            keep_to_the_cars_side(car);
         } else if (intervening_) {
             calm_s_ = calm(car, person) ? calm_s_ + dt : 0;
             if (calm_s_ > 1.0) intervening_ = false;
         }
         active_ = intervening_;
+        // Taking over for an obstacle, a person also slows down to have time to steer round.
+        if (intervening_ && obstacle) ideal.speed_mps = std::min(ideal.speed_mps, 0.5);
     }
 
     // Reaction delay: what the teacher decides now reaches the sticks a little later.
@@ -275,6 +294,8 @@ std::pair<double, double> person_seen(const Vehicle& car, const std::array<doubl
 
 }  // namespace
 
+constexpr double kObstacleHorizonS = 1.0;
+
 bool Teacher::in_danger(const Vehicle& car, const std::array<double, 2>* person) const {
     const VehicleState& st = car.state();
     if (spec_.mode == TeacherSpec::Mode::kFollow) {
@@ -288,14 +309,24 @@ bool Teacher::in_danger(const Vehicle& car, const std::array<double, 2>* person)
         p.road >= 0 ? sc_.roads.roads[static_cast<std::size_t>(p.road)].width_m / 2 : 1;
     const double herr = wrap_angle(st.pose.heading_rad - p.heading_rad);
     const double predicted = std::abs(p.offset_m + std::sin(herr) * st.speed_mps * 0.4);
-    if (predicted + sc_.car.width_m / 2 > half - 0.03) return true;
-    // An obstacle where the car will be 0.4 s from now.
-    const double ax = st.pose.x_m + std::cos(st.pose.heading_rad) * st.speed_mps * 0.4;
-    const double ay = st.pose.y_m + std::sin(st.pose.heading_rad) * st.speed_mps * 0.4;
-    for (const Obstacle& o : sc_.obstacles)
-        if (t_s_ >= o.appear_s &&
-            std::hypot(o.x_m - ax, o.y_m - ay) < o.radius_m + sc_.car.width_m / 2 + 0.05)
-            return true;
+    return predicted + sc_.car.width_m / 2 > half - 0.03;
+}
+
+bool Teacher::obstacle_ahead(const Vehicle& car) const {
+    // An obstacle in the way within the next second (at least 1 m), on the arc the car's wheels
+    // are on now: a careful person does not wait until it is too late to steer round.
+    const VehicleState& st = car.state();
+    const double curvature_1pm = std::tan(st.steer_rad) / car.spec().wheelbase_m;
+    const double reach_m = std::max(1.0, st.speed_mps * kObstacleHorizonS);
+    const Pose2 c = car.centre_pose();  // collisions are judged from the car's centre
+    for (double d = 0; d <= reach_m + 1e-9; d += 0.1) {
+        const double h = c.heading_rad + curvature_1pm * d / 2;  // mean heading over d
+        const double ax = c.x_m + std::cos(h) * d, ay = c.y_m + std::sin(h) * d;
+        for (const Obstacle& o : sc_.obstacles)
+            if (t_s_ >= o.appear_s &&
+                std::hypot(o.x_m - ax, o.y_m - ay) < o.radius_m + Obstacle::kCarReachM + 0.05)
+                return true;
+    }
     return false;
 }
 

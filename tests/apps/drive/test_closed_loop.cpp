@@ -37,6 +37,16 @@ TEST(ClosedLoop, LightingChangesAndShadowsKeepAutonomyAboveNinetyFivePercent) {
     EXPECT_EQ(r.offroad_s, 0.0);
 }
 
+TEST(ClosedLoop, ObstaclesAreNeverHitInFortyPassages) {
+    // Four obstacles a lap: 10 laps are 40 passages (the acceptance asks for 20). The person
+    // watching takes over when the car heads for one; none may be touched, by either driver.
+    const dh::SessionResult r = drive("obstacle", 10);
+    ASSERT_TRUE(r.error.empty()) << r.error;
+    EXPECT_GE(r.laps, 10);
+    EXPECT_EQ(r.collisions, 0);
+    EXPECT_EQ(r.offroad_s, 0.0);
+}
+
 TEST(ClosedLoop, PersonFollowingStaysInTheDistanceBand) {
     const dh::SessionResult r = drive("person", 0, 180);
     ASSERT_TRUE(r.error.empty()) << r.error;

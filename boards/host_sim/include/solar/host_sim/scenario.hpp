@@ -33,6 +33,8 @@ struct Obstacle {
     double radius_m = 0.12;
     double height_m = 0.3;
     double appear_s = 0;  // present from this time on
+    // The car's centre closer than radius_m + kCarReachM to the obstacle's is a collision.
+    static constexpr double kCarReachM = 0.15;
 };
 
 struct PersonSpec {

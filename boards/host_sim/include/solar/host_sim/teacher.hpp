@@ -71,7 +71,9 @@ private:
     // Whether the car needs the safety driver now (and, when intervening, whether it is calm).
     [[nodiscard]] bool in_danger(const Vehicle& car, const std::array<double, 2>* person) const;
     [[nodiscard]] bool calm(const Vehicle& car, const std::array<double, 2>* person) const;
+    [[nodiscard]] bool obstacle_ahead(const Vehicle& car) const;
     double obstacle_offset(double path_s_m, double car_path_s_m);
+    void keep_to_the_cars_side(const Vehicle& car);
 
     const Scenario& sc_;
     TeacherSpec spec_;
