@@ -280,7 +280,10 @@ private:
             r.mode_evidence[static_cast<std::size_t>(i)] = sel.modes[i].evidence;
         }
         r.chosen_mode = sel.chosen;
-        const channels::Mode<config::Scalar>& m = sel.mode();
+        // With a route prior the steering comes from û ⊙ prior: at a fork whose branches are
+        // too close to decode apart, it leans to the commanded side of the merged mode.
+        const channels::Mode<config::Scalar>& m = sel.weighted ? *sel.weighted : sel.mode();
+        if (prior) u = u.cwiseProduct(*prior);
         r.pred_steer_assoc = m.value;
         r.pred_steer = std::clamp(b_.regression.refine(m, u, b_.features.thumb, m.value),
                                   config::kSteerLo, config::kSteerHi);

@@ -45,6 +45,8 @@ cv::Scalar mode_colour(Mode m) {
 
 namespace {
 
+constexpr double kPriorLeadM = 6.0;  // the navigator names the branch this far before a fork
+
 can::RoutePrior prior_of(const std::string& label) {
     if (label == "left") return can::RoutePrior::kLeft;
     if (label == "right") return can::RoutePrior::kRight;
@@ -118,10 +120,12 @@ SessionResult run_session(const SessionOptions& o, Brain& brain, const StepHook&
     if (o.trace) res.trace.reserve(static_cast<std::size_t>((o.teach_s + auto_budget_s) * 31));
 
     while (true) {
-        // The navigator: the route plan's branch for the next fork, 10 times a second.
+        // The navigator: 10 times a second; from kPriorLeadM before a fork until the car is on
+        // a branch, the route plan's branch for it, otherwise no route prior.
         if (o.route_priors && !route.empty() && step % 3 == 0) {
             can::Command c;
-            c.route = prior_of(route[sim.forks_passed() % route.size()]);
+            if (sim.near_fork(kPriorLeadM))
+                c.route = prior_of(route[sim.forks_passed() % route.size()]);
             c.counter = nav_counter++ & 15;
             hal::CanFrame f = can::pack(c);
             f.stamp_ns = sim.now_ns();

@@ -127,6 +127,7 @@ void Simulation::on_frame() {
     // Metrics, sampled per frame.
     const Pose2 c = car_.centre_pose();
     const RoadPoint p = tracker_.update(c.x_m, c.y_m);
+    on_road_ = p;
     if (!sc_.open_area && p.road >= 0) {
         const bool on_any = sc_.roads.on_road(c.x_m, c.y_m, -sc_.car.width_m / 2);
         if (!on_any) offroad_s_ += static_cast<double>(frame_period_ns_) * 1e-9;
@@ -192,6 +193,20 @@ Metrics Simulation::metrics() const {
         m.mean_follow_distance_m = follow_sum_ / frames;
     }
     return m;
+}
+
+bool Simulation::near_fork(double within_m) const {
+    if (tracker_.undecided()) return true;
+    if (on_road_.road < 0) return false;
+    const auto& roads = sc_.roads.roads;
+    const Road& r = roads[static_cast<std::size_t>(on_road_.road)];
+    const double to_end_m = r.length_m() - on_road_.s_m;
+    if (r.is_fork()) return to_end_m <= within_m;
+    for (const auto& [label, next] : r.next) {
+        const Road& n = roads[static_cast<std::size_t>(next)];
+        if (n.is_fork() && to_end_m + n.length_m() <= within_m) return true;
+    }
+    return false;
 }
 
 }  // namespace solar::host_sim

@@ -78,6 +78,9 @@ public:
     // Forks the car has passed so far (cheap; metrics() has the details).
     [[nodiscard]] std::size_t forks_passed() const { return tracker_.branches().size(); }
     [[nodiscard]] int laps() const { return tracker_.laps(); }
+    // True from `within_m` before the next fork until it is clear which branch the car is on
+    // (what a navigator that knows where the car is would use to time a route prior).
+    [[nodiscard]] bool near_fork(double within_m) const;
     [[nodiscard]] Teacher& teacher() { return teacher_; }
 
     [[nodiscard]] Metrics metrics() const;
@@ -105,6 +108,7 @@ private:
     Vehicle car_;
     Teacher teacher_;
     RoadTracker tracker_;
+    RoadPoint on_road_;  // where the tracker last put the car
     bool render_;
     hal::StampNs now_ns_ = 0;
     hal::StampNs frame_period_ns_;

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <limits>
+#include <optional>
 
 #include "solar/channels/channels.hpp"
 #include "solar/channels/decoder_2d.hpp"
@@ -46,6 +47,9 @@ template <num::Real S, int N>
 struct Selection {
     channels::Modes<S, N> modes;  // the modes of the prediction itself
     int chosen = -1;              // index into modes, -1 if there is none
+    // With a prior: the strongest mode of û ⊙ prior itself. Where the data's modes merge (two
+    // fork branches a little apart), its value leans to the prior's side of the merged mode.
+    std::optional<channels::Mode<S>> weighted;
     [[nodiscard]] bool ok() const noexcept { return chosen >= 0; }
     [[nodiscard]] const channels::Mode<S>& mode() const noexcept {
         return modes[chosen < 0 ? 0 : chosen];
@@ -68,6 +72,7 @@ template <int N, channels::Layout L, class Derived>
     const channels::Dense<S, L::kChannels> weighted = u.cwiseProduct(*prior);
     const auto pm = channels::decode_local<1>(layout, weighted);
     if (pm.empty()) return sel;
+    sel.weighted = pm.strongest();
     S best = std::numeric_limits<S>::max();
     for (int i = 0; i < sel.modes.count; ++i) {
         const S d =
