@@ -7,8 +7,10 @@ namespace solar::drive::test {
 namespace {
 
 // 60 s of teaching on a bundled scenario, then `laps` laps (or `auto_s` seconds) on its own.
-dh::SessionResult drive(const std::string& scenario, int laps, double auto_s = 0) {
+dh::SessionResult drive(const std::string& scenario, int laps, double auto_s = 0,
+                        bool route_priors = true) {
     dh::SessionOptions o;
+    o.route_priors = route_priors;
     o.scenario = scenario;
     o.teach_s = 60;
     o.laps = laps;
@@ -35,6 +37,24 @@ TEST(ClosedLoop, LightingChangesAndShadowsKeepAutonomyAboveNinetyFivePercent) {
     EXPECT_GE(r.laps, 10);
     EXPECT_GE(r.autonomy_pct, 95.0);
     EXPECT_EQ(r.offroad_s, 0.0);
+}
+
+TEST(ClosedLoop, AtTheForkTheRoutePriorPicksTheBranch) {
+    // The plan (left, right, left, left, right) was shown once each way while teaching.
+    const dh::SessionResult r = drive("fork", 10);
+    ASSERT_TRUE(r.error.empty()) << r.error;
+    EXPECT_GE(r.fork_passages, 9);
+    EXPECT_EQ(r.fork_correct, r.fork_passages);  // >= 99 % of passages
+    EXPECT_EQ(r.offroad_s, 0.0);                 // never between the branches
+    EXPECT_EQ(r.interventions, 0);
+}
+
+TEST(ClosedLoop, WithoutRoutePriorsTheCarStillTakesABranchNeverTheMiddle) {
+    const dh::SessionResult r = drive("fork", 10, 0, false);
+    ASSERT_TRUE(r.error.empty()) << r.error;
+    EXPECT_GE(r.fork_passages, 9);
+    EXPECT_EQ(r.offroad_s, 0.0);
+    EXPECT_LT(r.fork_correct, r.fork_passages);  // nothing tells it the plan
 }
 
 TEST(ClosedLoop, ObstaclesAreNeverHitInFortyPassages) {
