@@ -33,6 +33,29 @@ TEST(TeacherLaps, ForkTenLapsTakingThePlannedBranchEveryTime) {
     EXPECT_GT(right, 0);
 }
 
+TEST(TeacherLaps, NearForkHoldsFromTheLeadDistanceUntilTheBranchIsKnown) {
+    HostSimBoard::Devices d(shipped("fork"), "/tmp", false);
+    int rising = 0, near = 0, frames = 0;
+    bool was = false;
+    while (d.sim.metrics().laps < 3 && d.sim.now_s() < 300) {
+        drive_one_frame(d);
+        const bool now = d.sim.near_fork(6.0);
+        if (now && !was) {
+            ++rising;
+            EXPECT_EQ(d.sim.forks_passed(), static_cast<std::size_t>(rising - 1));
+        }
+        near += now ? 1 : 0;
+        ++frames;
+        was = now;
+    }
+    // Once per fork: the car starts on the trunk 4 m before the fork, and each lap ends there.
+    EXPECT_EQ(rising, 4);
+    EXPECT_EQ(d.sim.forks_passed(), 3u);
+    // 6 m of a ~67 m lap plus the stretch until the branches separate: a small share.
+    EXPECT_GT(near, frames / 20);
+    EXPECT_LT(near, frames / 4);
+}
+
 TEST(TeacherLaps, ObstaclesArePassedWithoutCollision) {
     const Metrics m = drive_laps("obstacle", 6, 900);
     EXPECT_EQ(m.laps, 6);
