@@ -48,7 +48,9 @@ using SteerRegression = learn::LocalRegression<kSteerChannels, Features::kRegres
 }
 // Throttle: KL weighting as the steering. While the speed has been constant every column is
 // the output marginal, no input is specific and all vote alike (QHebb::predict).
-[[nodiscard]] constexpr learn::Params throttle_params() noexcept { return learner_params(); }
+[[nodiscard]] constexpr learn::Params throttle_params() noexcept {
+    return learner_params();
+}
 inline constexpr Scalar kRegressionForgetting = 1;      // RLS: never forgets
 inline constexpr Scalar kRegressionPriorVariance = 10;  // initial P = 10 I
 

@@ -138,8 +138,8 @@ void Simulation::on_frame() {
     }
     for (std::size_t i = 0; i < sc_.obstacles.size(); ++i) {
         const Obstacle& o = sc_.obstacles[i];
-        const bool touch =
-            t >= o.appear_s && std::hypot(o.x_m - c.x_m, o.y_m - c.y_m) < o.radius_m + Obstacle::kCarReachM;
+        const bool touch = t >= o.appear_s && std::hypot(o.x_m - c.x_m, o.y_m - c.y_m) <
+                                                  o.radius_m + Obstacle::kCarReachM;
         if (touch && !touching_[i]) ++collisions_;
         touching_[i] = touch;
     }

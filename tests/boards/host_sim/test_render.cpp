@@ -114,7 +114,8 @@ TEST(HostSimCamera, FramesArriveInLockstepAndAStalledCameraTimesOut) {
         ASSERT_TRUE(f.has_value());
         EXPECT_EQ(f->width, 160);
         EXPECT_EQ(f->height, 120);
-        EXPECT_EQ(f->format, hal::PixelFormat::kRgb8);  // the shipped road scenarios use an RGB camera
+        EXPECT_EQ(f->format,
+                  hal::PixelFormat::kRgb8);  // the shipped road scenarios use an RGB camera
         EXPECT_EQ(f->stride_bytes, 160 * 3);
         if (last_stamp >= 0) {
             EXPECT_EQ(f->sequence, last_seq + 1);

@@ -153,7 +153,7 @@ TEST(RoadFeatures, ChromaTellsGrassFromGreyRoadAndIgnoresShadows) {
     F a, b;
     ASSERT_TRUE(a.compute({lit.data(), w, h, w * 3, 3}, top));
     ASSERT_TRUE(b.compute({shaded.data(), w, h, w * 3, 3}, top));
-    EXPECT_NEAR(a.excess_green[0], 0.f, 1e-6);                     // road
+    EXPECT_NEAR(a.excess_green[0], 0.f, 1e-6);                       // road
     EXPECT_NEAR(a.excess_green[31], (256.f - 148.f) / 276.f, 1e-4);  // grass
     EXPECT_NEAR(a.red_blue[31], 28.f / 276.f, 1e-4);
     float chroma_worst = 0, luma_worst = 0;

@@ -113,7 +113,8 @@ TEST(QHebbPrior, WhereTwoBranchesMergeTheWeightedModeLeansToThePriorsSide) {
     // Two values about one channel spacing apart decode as one merged mode between them; û ⊙ prior
     // leans to the side the prior names, and stays inside what the data supports.
     const ch::Encoder<ch::Cos2Basis, ch::LinearLayout<double, 15>> enc({-1.0, 1.0});
-    const ch::Dense<double, 15> u = ch::to_dense(enc.encode(-0.08)) + ch::to_dense(enc.encode(0.08));
+    const ch::Dense<double, 15> u =
+        ch::to_dense(enc.encode(-0.08)) + ch::to_dense(enc.encode(0.08));
     const auto& layout = enc.layout();
     const auto plain = select_mode<3>(layout, u);
     ASSERT_EQ(plain.modes.count, 1);
@@ -126,7 +127,7 @@ TEST(QHebbPrior, WhereTwoBranchesMergeTheWeightedModeLeansToThePriorsSide) {
     ASSERT_TRUE(l.weighted && r.weighted);
     EXPECT_GT(l.weighted->value, 0.03);
     EXPECT_LT(r.weighted->value, -0.03);
-    EXPECT_LT(l.weighted->value, 0.08 + 0.15);  // within the support of the data
+    EXPECT_LT(l.weighted->value, 0.08 + 0.15);             // within the support of the data
     EXPECT_DOUBLE_EQ(l.mode().value, plain.mode().value);  // the data mode itself is unchanged
 }
 

@@ -101,12 +101,10 @@ bool area_downsample_with(const ImageView& img, int top_row,
 template <int W, int H>
 bool area_downsample(const ImageView& img, int top_row, Grid<W, H>& out) noexcept {
     const int n = img.channels;
-    return area_downsample_with<W, H, 1>(img, top_row, {&out},
-                                         [n](const std::uint8_t* p, float* v) noexcept {
-                                             v[0] = n == 1 ? p[0]
-                                                           : 0.299f * p[0] + 0.587f * p[1] +
-                                                                 0.114f * p[2];
-                                         });
+    return area_downsample_with<W, H, 1>(
+        img, top_row, {&out}, [n](const std::uint8_t* p, float* v) noexcept {
+            v[0] = n == 1 ? p[0] : 0.299f * p[0] + 0.587f * p[1] + 0.114f * p[2];
+        });
 }
 
 // Mean R, G and B (0..255) of each cell; false unless `img` has 3 channels.
@@ -114,10 +112,9 @@ template <int W, int H>
 bool area_downsample_rgb(const ImageView& img, int top_row, Grid<W, H>& r, Grid<W, H>& g,
                          Grid<W, H>& b) noexcept {
     if (img.channels != 3) return false;
-    return area_downsample_with<W, H, 3>(img, top_row, {&r, &g, &b},
-                                         [](const std::uint8_t* p, float* v) noexcept {
-                                             v[0] = p[0], v[1] = p[1], v[2] = p[2];
-                                         });
+    return area_downsample_with<W, H, 3>(
+        img, top_row, {&r, &g, &b},
+        [](const std::uint8_t* p, float* v) noexcept { v[0] = p[0], v[1] = p[1], v[2] = p[2]; });
 }
 
 // Chromaticity of a cell from its mean colour, unchanged when light scales R, G and B
@@ -155,8 +152,8 @@ struct RoadFeatures {
     using Input = learn::SparseInput<float, kInputs, 3 * kCells * kPlanes>;
     using Thumb = Eigen::Matrix<float, kRegressors, 1>;
 
-    Grid<W, H> grid{};                          // luma (after gain normalisation)
-    Grid<W, H> excess_green{}, red_blue{};      // chromaticity (WithChroma only)
+    Grid<W, H> grid{};                      // luma (after gain normalisation)
+    Grid<W, H> excess_green{}, red_blue{};  // chromaticity (WithChroma only)
     Input input;
     Thumb thumb = Thumb::Zero();
 
@@ -223,7 +220,9 @@ private:
     void thumbnail(const Grid<W, H>& g, int offset, Scale scale) noexcept {
         for (int ty = 0; ty < kThumbH; ++ty)
             for (int tx = 0; tx < kThumbW; ++tx) {
-                const auto at = [&](int x, int y) { return g[static_cast<std::size_t>(y * W + x)]; };
+                const auto at = [&](int x, int y) {
+                    return g[static_cast<std::size_t>(y * W + x)];
+                };
                 const float m = at(2 * tx, 2 * ty) + at(2 * tx + 1, 2 * ty) +
                                 at(2 * tx, 2 * ty + 1) + at(2 * tx + 1, 2 * ty + 1);
                 thumb(offset + ty * kThumbW + tx) = scale(m / 4.f);

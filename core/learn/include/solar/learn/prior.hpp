@@ -1,5 +1,6 @@
 // Priors over the output and mode selection under a prior (ALGORITHMS.md 4): the prior picks
-// one of the modes the data supports; it never creates or moves one.
+// one of the modes the data supports; it never creates or moves one (Selection::weighted, the
+// strongest mode of û ⊙ prior itself, is there for callers that want it to lean inside one).
 #pragma once
 
 #include <limits>

@@ -158,27 +158,6 @@ public:
         return true;
     }
 
-private:
-    template <class In>
-    void accumulate_prediction(const In& v, Output& u, bool weighted) const noexcept {
-        u.setZero();
-        for (int e = 0; e < v.count; ++e) {
-            const int j = v.index[static_cast<std::size_t>(e)];
-            S f = (weighted ? weight_[static_cast<std::size_t>(j)] : S{1}) *
-                  v.value[static_cast<std::size_t>(e)];
-            if (params_.normalise_columns) {
-                const S cs = colsum_[static_cast<std::size_t>(j)];
-                if (!(cs > S{0})) continue;
-                f /= cs;
-            }
-            if (f == S{0}) continue;
-            const S* col = &root_[at(0, j)];
-            for (int k = 0; k < K; ++k) u(k) += f * col[k];
-        }
-    }
-
-public:
-
     // Self-assessment (ALGORITHMS.md 4): how well the observed input matches the input this
     // action is expected with, v̂ = Σ_k a_k C(k, :) / ‖C(k, :)‖; cosine in [0, 1]. The reverse
     // association is read from C itself (its transpose), so it costs no extra memory.
@@ -255,6 +234,24 @@ public:
     }
 
 private:
+    template <class In>
+    void accumulate_prediction(const In& v, Output& u, bool weighted) const noexcept {
+        u.setZero();
+        for (int e = 0; e < v.count; ++e) {
+            const int j = v.index[static_cast<std::size_t>(e)];
+            S f = (weighted ? weight_[static_cast<std::size_t>(j)] : S{1}) *
+                  v.value[static_cast<std::size_t>(e)];
+            if (params_.normalise_columns) {
+                const S cs = colsum_[static_cast<std::size_t>(j)];
+                if (!(cs > S{0})) continue;
+                f /= cs;
+            }
+            if (f == S{0}) continue;
+            const S* col = &root_[at(0, j)];
+            for (int k = 0; k < K; ++k) u(k) += f * col[k];
+        }
+    }
+
     [[nodiscard]] static constexpr std::size_t at(int k, int j) noexcept {
         return static_cast<std::size_t>(j) * static_cast<std::size_t>(K) +
                static_cast<std::size_t>(k);
