@@ -71,7 +71,7 @@ SessionResult run_session(const SessionOptions& o, Brain& brain, const StepHook&
     sc->teacher.hand_over_s = o.teach_s;
     sc->duration_s = o.teach_s + auto_budget_s + 2;
     res.follows = sc->teacher.mode == hs::TeacherSpec::Mode::kFollow;
-    const std::vector<std::string> route = sc->teacher.route;
+    const std::vector<std::string> route = o.route.empty() ? sc->teacher.route : o.route;
     const double follow_m = sc->teacher.follow_m, band_m = sc->teacher.follow_band_m;
 
     std::error_code ec;
@@ -189,8 +189,8 @@ SessionResult run_session(const SessionOptions& o, Brain& brain, const StepHook&
     res.laps = end.laps - at_hand_over.laps;
     for (std::size_t i = at_hand_over.forks.size(); i < end.forks.size(); ++i) {
         ++res.fork_passages;
-        if (!end.forks[i].planned.empty() && end.forks[i].taken == end.forks[i].planned)
-            ++res.fork_correct;
+        const std::string& planned = route.empty() ? end.forks[i].planned : route[i % route.size()];
+        if (!planned.empty() && end.forks[i].taken == planned) ++res.fork_correct;
     }
     res.follow_in_band_pct = n_follow > 0 ? 100.0 * in_band / n_follow : 0;
     res.supervision_flag_pct = n_auto > 0 ? 100.0 * flagged / n_auto : 0;

@@ -28,6 +28,9 @@ struct SessionOptions {
     std::string storage_dir;        // where the car keeps its model files
     bool fresh_model = true;        // remove model files first (a car that knows nothing)
     bool route_priors = true;       // the navigator sends the route plan as priors
+    // The navigator's plan: branch labels for successive forks, cycled. Empty: the same plan the
+    // person drove by while teaching (the scenario's teacher route). Passages are judged by it.
+    std::vector<std::string> route;
     std::optional<unsigned long long> seed;  // of the world (default: the scenario's)
     bool trace = true;                       // keep a per-step trace for the report
     std::string record;  // drive log stem (writes record.slog and record.sidx); empty: none
@@ -57,8 +60,8 @@ struct SessionResult {
     double offroad_s = 0;
     int collisions = 0;
     int laps = 0;
-    int fork_passages = 0, fork_correct = 0;
-    bool follows = false;  // a person-following scenario
+    int fork_passages = 0, fork_correct = 0;  // correct: as the navigator's plan says
+    bool follows = false;                     // a person-following scenario
     double follow_in_band_pct = 0;
     double supervision_flag_pct = 0;  // share of autonomous steps with needs-supervision
     std::uint64_t lessons = 0, saves = 0;

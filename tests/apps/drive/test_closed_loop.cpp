@@ -6,11 +6,12 @@
 namespace solar::drive::test {
 namespace {
 
-// 60 s of teaching on a bundled scenario, then `laps` laps (or `auto_s` seconds) on its own.
+// 60 s of teaching on a bundled scenario, then `laps` laps (or `auto_s` seconds) on its own;
+// `route`: the navigator's plan (empty: the taught one).
 dh::SessionResult drive(const std::string& scenario, int laps, double auto_s = 0,
-                        bool route_priors = true) {
+                        std::vector<std::string> route = {}) {
     dh::SessionOptions o;
-    o.route_priors = route_priors;
+    o.route = std::move(route);
     o.scenario = scenario;
     o.teach_s = 60;
     o.laps = laps;
@@ -49,12 +50,16 @@ TEST(ClosedLoop, AtTheForkTheRoutePriorPicksTheBranch) {
     EXPECT_EQ(r.interventions, 0);
 }
 
-TEST(ClosedLoop, WithoutRoutePriorsTheCarStillTakesABranchNeverTheMiddle) {
-    const dh::SessionResult r = drive("fork", 10, 0, false);
-    ASSERT_TRUE(r.error.empty()) << r.error;
-    EXPECT_GE(r.fork_passages, 9);
-    EXPECT_EQ(r.offroad_s, 0.0);
-    EXPECT_LT(r.fork_correct, r.fork_passages);  // nothing tells it the plan
+TEST(ClosedLoop, TheNavigatorsPlanNotTheTaughtOneDecidesTheBranch) {
+    // Taught with the mixed plan, then told "left" at every fork, and in another run "right":
+    // every passage takes the branch it was told.
+    for (const std::string branch : {"left", "right"}) {
+        const dh::SessionResult r = drive("fork", 10, 0, {branch});
+        ASSERT_TRUE(r.error.empty()) << r.error;
+        EXPECT_GE(r.fork_passages, 9) << branch;
+        EXPECT_EQ(r.fork_correct, r.fork_passages) << branch;
+        EXPECT_EQ(r.offroad_s, 0.0) << branch;
+    }
 }
 
 TEST(ClosedLoop, ObstaclesAreNeverHitInFortyPassages) {
