@@ -10,9 +10,10 @@ namespace solar::drive::config {
 
 using Scalar = float;
 
-// Features: the road below the horizon as a 32 x 16 grid, each cell coded in 7 channels;
-// the local regressions read its 16 x 8 thumbnail (ALGORITHMS.md 5; measured in
-// `solar experiment steer`).
+// Features: the road below the horizon as a 32 x 16 grid; each cell's gain-normalised luma,
+// excess green and red-blue chromaticity coded in 7 channels each (the chroma planes need an
+// RGB camera; shadows do not change them). The local regressions read the 16 x 8 excess-green
+// thumbnail (ALGORITHMS.md 5; measured in solar-drive runs, see the README).
 inline constexpr int kGridW = 32, kGridH = 16, kPixelChannels = 7;
 using Features = features::RoadFeatures<kGridW, kGridH, kPixelChannels, true, true>;
 inline constexpr int kInputs = Features::kInputs;

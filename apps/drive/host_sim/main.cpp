@@ -145,11 +145,23 @@ int main(int argc, char** argv) {
     app.add_option("--follow-s", person_s, "Autonomous seconds for person following")
         ->capture_default_str()
         ->check(CLI::Range(1.0, 3600.0));
+    app.add_option("--route", so.route,
+                   "The navigator's branches at successive forks, cycled, e.g. left,right "
+                   "(default: the plan the person drove by while teaching)")
+        ->delimiter(',')
+        ->check(CLI::IsMember({"left", "straight", "right"}));
+    unsigned long long seed = 0;
+    const CLI::Option* seed_opt =
+        app.add_option("--seed", seed, "Seed of every scenario's world (default: each its own)");
+    bool no_priors = false;
+    app.add_flag("--no-route-priors", no_priors, "The navigator sends no route priors");
     bool record = false;
     app.add_flag("--record", record,
                  "Write a drive log per scenario (SCENARIO/drive.slog + .sidx; ~19 KB per frame)");
     app.add_flag("--json", json_out, "Print report.json on stdout instead of the summary");
     CLI11_PARSE(app, argc, argv);
+    so.route_priors = !no_priors;
+    if (*seed_opt) so.seed = seed;
 
     std::error_code ec;
     std::filesystem::create_directories(out, ec);
