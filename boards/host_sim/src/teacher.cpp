@@ -292,9 +292,9 @@ std::pair<double, double> person_seen(const Vehicle& car, const std::array<doubl
                        st.pose.heading_rad)};
 }
 
-}  // namespace
+constexpr double kObstacleHorizonS = 1.0;  // how far ahead the safety driver watches for obstacles
 
-constexpr double kObstacleHorizonS = 1.0;
+}  // namespace
 
 bool Teacher::in_danger(const Vehicle& car, const std::array<double, 2>* person) const {
     const VehicleState& st = car.state();

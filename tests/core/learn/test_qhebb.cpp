@@ -219,12 +219,17 @@ TEST(QHebbBadInput, NanAndInfFeaturesNeverReachTheLinkage) {
     EXPECT_EQ(learner->params().q, 4.0);
 }
 
-TEST(QHebbWeighting, DivergenceWeightsInformativeColumnsOverUninformativeOnes) {
-    // Pixel 0 tells the output; pixel 1 is always the same (sky): its column is the marginal.
+std::unique_ptr<Learner> divergence_learner() {
     Params p;
     p.weighting = Weighting::kDivergence;
     auto learner = std::make_unique<Learner>();
     learner->reset(p);
+    return learner;
+}
+
+TEST(QHebbWeighting, DivergenceWeightsInformativeColumnsOverUninformativeOnes) {
+    // Pixel 0 tells the output; pixel 1 is always the same (sky): its column is the marginal.
+    auto learner = divergence_learner();
     std::mt19937_64 rng(4);
     std::uniform_real_distribution<double> unit(0.0, 1.0);
     for (int n = 0; n < 3000; ++n) {
@@ -240,10 +245,7 @@ TEST(QHebbWeighting, DivergenceWeightsInformativeColumnsOverUninformativeOnes) {
 TEST(QHebbWeighting, DivergenceStillPredictsAnOutputThatHasNeverChanged) {
     // A car that has only ever driven at one speed: every column is the output marginal, so all
     // KL weights are 0. The prediction must still be that speed, not empty.
-    Params p;
-    p.weighting = Weighting::kDivergence;
-    auto learner = std::make_unique<Learner>();
-    learner->reset(p);
+    auto learner = divergence_learner();
     std::mt19937_64 rng(5);
     std::uniform_real_distribution<double> unit(0.0, 1.0);
     const Out speed = output_from<double, kK>(kOutEnc.encode(0.3));
