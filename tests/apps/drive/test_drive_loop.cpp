@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <random>
 
 #include "drive_fixture.hpp"
 
@@ -208,6 +209,77 @@ TEST(DriveLoop, CorruptModelIsKeptAsideAndTheCarStartsEmpty) {
     // And it drives on: teaching fills the empty model.
     car.run_until(3);
     EXPECT_GT(brain().steer.samples(), 0u);
+}
+
+// Teaches `seconds` on the loop, disarms over CAN (which saves) and returns the folder.
+std::string taught_storage(const std::string& tag, double seconds) {
+    const std::string dir = temp_dir(tag);
+    Car car("loop", 1e9, 120, {}, dir);
+    car.run_until(seconds);
+    EXPECT_GT(car.loop->counters().lessons, 200u);
+    car.dev->can.inject(can::pack(can::Command{can::ArmRequest::kDisarm}));
+    EXPECT_TRUE(car.step().saved);
+    return dir;
+}
+
+TEST(DriveLoop, AfterARebootItSteersByTheAssociationAlone) {
+    // The association is saved, the local regressions are not: after a reboot the car must
+    // steer by the association's own value, not be pulled to straight ahead by empty regressors.
+    const std::string dir = taught_storage("reboot", 25);
+    Car car("loop", 0.5, 120, {}, dir);
+    ASSERT_EQ(car.boot.steer.state, ModelState::kLoaded);
+    int autonomous = 0, turning = 0;
+    while (car.dev->sim.now_s() < 8) {
+        const StepRecord r = car.step();
+        if (r.mode != Mode::kAutoFull || !r.predicted) continue;
+        ++autonomous;
+        // The few lessons of the 0.2 s between arming and auto may move it only a little.
+        EXPECT_NEAR(r.pred_steer, r.pred_steer_assoc, 0.05f) << "at " << r.stamp_ns;
+        turning += std::abs(r.pred_steer) > 0.05f ? 1 : 0;
+    }
+    EXPECT_GT(autonomous, 100);
+    EXPECT_GT(turning, 10);  // it does steer into the bends
+}
+
+TEST(DriveLoop, TheRegressionsAdaptWhenTheRoadChangesAfterALongTeach) {
+    // An hour of one answer (10^4 lessons of a channel), then the same view needs another: the
+    // drive configuration's regressions must follow within 3,000 lessons (the association forgets
+    // in ~500).
+    Brain& b = brain();
+    b.reset();
+    const channels::Encoder<channels::Cos2Basis, config::SteerLayout> enc(
+        config::SteerLayout(config::kSteerLo, config::kSteerHi));
+    const auto u = learn::output_from<config::Scalar, config::kSteerChannels>(enc.encode(0.f));
+    const int centre = enc.encode(0.f).first + 1;
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<float> texture(0.3f, 0.7f);
+    auto view = [&] {
+        config::Features::Thumb z;
+        for (int i = 0; i + 1 < z.size(); ++i) z(i) = texture(rng);
+        z(z.size() - 1) = 1.f;
+        return z;
+    };
+    for (int n = 0; n < 10'000; ++n) ASSERT_TRUE(b.regression.train(view(), 0.2f, u));
+    const config::Features::Thumb z = view();
+    EXPECT_NEAR(b.regression.channel_value(centre, z), 0.2f, 0.02f);
+    for (int n = 0; n < 3'000; ++n) ASSERT_TRUE(b.regression.train(view(), -0.2f, u));
+    EXPECT_NEAR(b.regression.channel_value(centre, z), -0.2f, 0.03f);
+}
+
+TEST(DriveLoop, ACorruptThrottleModelIsKeptAsideToo) {
+    const std::string dir = taught_storage("throttle-corrupt", 10);
+    {
+        std::fstream f(dir + "/throttle.sqhb", std::ios::in | std::ios::out | std::ios::binary);
+        f.seekp(200);
+        f.put('\x55');
+    }
+    Car car("loop", 1e9, 120, {}, dir);
+    EXPECT_EQ(car.boot.steer.state, ModelState::kLoaded);
+    EXPECT_EQ(car.boot.throttle.state, ModelState::kRefused);
+    EXPECT_EQ(car.boot.throttle.error, learn::LoadError::kBadChecksum);
+    EXPECT_EQ(car.boot.throttle.kept_name(), "throttle.sqhb.rejected-1");
+    EXPECT_TRUE(std::filesystem::exists(dir + "/throttle.sqhb.rejected-1"));
+    EXPECT_EQ(brain().throttle.samples(), 0u);
 }
 
 }  // namespace

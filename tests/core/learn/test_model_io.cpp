@@ -1,6 +1,9 @@
 // Model files: bit-exact round trip; each kind of damage refused with its own error.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstring>
+#include <limits>
 #include <memory>
 #include <random>
 #include <solar/learn/learn.hpp>
@@ -89,6 +92,50 @@ TEST(ModelIo, EachDamageIsRefusedWithItsOwnErrorAndTheLearnerIsUnchanged) {
 
     EXPECT_EQ(bytes_of(*target), before);  // untouched by every refusal
     EXPECT_EQ(load_model(*target, std::span<const std::byte>{}, *scratch), LoadError::kTruncated);
+}
+
+// Changes bytes of a model file and gives it a valid checksum again: what a buggy writer, not a
+// damaged card, would produce.
+template <class T>
+std::vector<std::byte> patched(std::vector<std::byte> file, std::size_t at, T value) {
+    std::memcpy(file.data() + at, &value, sizeof(T));
+    const std::uint32_t crc = crc32(std::span<const std::byte>(file.data(), file.size() - 4));
+    std::memcpy(file.data() + file.size() - 4, &crc, 4);
+    return file;
+}
+
+TEST(ModelIo, NumbersThatCannotBeAModelAreRefused) {
+    const auto good = bytes_of(*trained());
+    auto target = trained();
+    const auto before = bytes_of(*target);
+    auto scratch = std::make_unique<ModelScratch<kM, kK, float>>();
+    const double inf = std::numeric_limits<double>::infinity();
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    struct Case {
+        const char* what;
+        std::vector<std::byte> file;
+    };
+    const Case cases[] = {
+        {"scale inf", patched(good, 120, inf)},
+        {"scale 0", patched(good, 120, 0.0)},
+        {"scale above 1", patched(good, 120, 2.0)},
+        {"q out of range", patched(good, 16, 100.0)},
+        {"gamma NaN", patched(good, 24, std::nan(""))},
+        {"renormalise_below overflows float", patched(good, 64, 1e-40)},
+        {"weighting 7", patched(good, 104, std::uint8_t{7})},
+        {"D NaN", patched(good, kModelHeaderBytes + 4 * 17, nan)},
+        {"D inf", patched(good, kModelHeaderBytes, std::numeric_limits<float>::infinity())},
+        {"D negative", patched(good, kModelHeaderBytes + 4 * 3, -1.f)},
+    };
+    for (const Case& c : cases) {
+        const LoadError e = load_model(*target, c.file, *scratch);
+        EXPECT_NE(e, LoadError::kOk) << c.what;
+        EXPECT_TRUE(e == LoadError::kBadParams || e == LoadError::kBadValues)
+            << c.what << ": " << to_string(e);
+        EXPECT_NE(inspect_model(c.file).status, LoadError::kOk) << c.what;
+    }
+    EXPECT_EQ(bytes_of(*target), before);  // untouched by every refusal
+    EXPECT_EQ(load_model(*target, good, *scratch), LoadError::kOk);
 }
 
 }  // namespace

@@ -263,3 +263,127 @@ TEST(QHebbWeighting, DivergenceStillPredictsAnOutputThatHasNeverChanged) {
 
 }  // namespace
 }  // namespace solar::learn::test
+
+namespace solar::learn::test {
+namespace {
+
+// Laps of a varied mapping, then a long stretch of one constant output seen by some inputs
+// only (a car holding full left on a long bend): the output marginal moves, and columns the
+// stretch never touched keep their old content.
+template <class L>
+void laps_then_constant_left(L& learner, int laps_n = 3000, int left_n = 1500) {
+    std::mt19937_64 rng(6);
+    std::uniform_real_distribution<double> unit(0.0, 1.0);
+    for (int n = 0; n < laps_n; ++n) {
+        const double x = unit(rng);
+        learner.update(features({x, 1 - x, 0.5 * x, unit(rng)}),
+                       output_from<double, kK>(kOutEnc.encode(2 * x - 1)));
+    }
+    for (int n = 0; n < left_n; ++n) {
+        const double x = 0.2 * unit(rng);
+        learner.update(features({x, 1 - x, 0.5 * x, unit(rng)}),
+                       output_from<double, kK>(kOutEnc.encode(-0.9)));
+    }
+}
+
+DenseQHebb dense_of(const Learner& l) {
+    DenseQHebb d(kK, kM, l.params().q, l.params().gamma);
+    for (int k = 0; k < kK; ++k)
+        for (int j = 0; j < kM; ++j) d.c(k, j) = l.linkage(k, j);
+    return d;
+}
+
+TEST(QHebbWeighting, DivergenceWeightsAreTheKlDivergenceFromTheCurrentMarginal) {
+    auto learner = divergence_learner();
+    laps_then_constant_left(*learner);
+    const DenseQHebb ref = dense_of(*learner);
+    int columns = 0;
+    for (int j = 0; j < kM; ++j) {
+        const double kl = ref.divergence(j);
+        EXPECT_GE(learner->column_weight(j), 0.0) << j;
+        EXPECT_NEAR(learner->column_weight(j), kl, 1e-9 + 1e-9 * kl) << "column " << j;
+        columns += ref.c.col(j).sum() > 0 ? 1 : 0;
+    }
+    EXPECT_GT(columns, 20);
+}
+
+TEST(QHebbWeighting, WeightedPredictionsEqualTheDenseReference) {
+    for (const Weighting w : {Weighting::kDivergence, Weighting::kCoherence}) {
+        Params p;
+        p.weighting = w;
+        p.coherence_power = 3;
+        auto learner = std::make_unique<Learner>();
+        ASSERT_TRUE(learner->reset(p));
+        laps_then_constant_left(*learner);
+        const DenseQHebb ref = dense_of(*learner);
+        for (const double x : {0.05, 0.3, 0.6, 0.9}) {
+            const In probe = features({x, 1 - x, 0.5 * x, 0.4});
+            ch::Dense<double, kK> u;
+            ASSERT_TRUE(learner->predict(probe, u));
+            const Eigen::VectorXd r = ref.predict_weighted(as_pairs(probe), [&](int j) {
+                return w == Weighting::kDivergence ? ref.divergence(j) : ref.coherence(j, 3);
+            });
+            for (int k = 0; k < kK; ++k)
+                EXPECT_NEAR(u(k), r(k), 1e-9 * r.cwiseAbs().maxCoeff())
+                    << "weighting " << static_cast<int>(w) << " x " << x << " k " << k;
+        }
+    }
+}
+
+TEST(QHebbCaches, FloatMarginalAndGramStayExactOverATenthOfAMillionUpdates) {
+    // Float caches updated by small increments drift (biased rounding); every renormalisation
+    // must leave them equal to what the linkage itself says.
+    using FloatLearner = QHebb<kM, kK, float>;
+    auto learner = std::make_unique<FloatLearner>();
+    Params p;
+    p.gamma = 0.002;
+    p.weighting = Weighting::kDivergence;
+    ASSERT_TRUE(learner->reset(p));
+    const ch::Encoder<ch::Cos2Basis, ch::LinearLayout<float, kPixCh>> pix({0.f, 1.f});
+    const ch::Encoder<ch::Cos2Basis, ch::LinearLayout<float, kK>> out({-1.f, 1.f});
+    std::mt19937_64 rng(7);
+    std::uniform_real_distribution<float> unit(0.f, 1.f);
+    double worst_marginal = 0, worst_gram = 0;
+    std::uint64_t renorms = 0;
+    for (int n = 0; n < 100'000; ++n) {
+        SparseInput<float, kM, 3 * kPix> v;
+        const float x = unit(rng);
+        for (int px = 0; px < kPix; ++px)
+            v.add(pix.encode(px % 2 ? x : 0.3f * unit(rng)), px * kPixCh);
+        ASSERT_EQ(learner->update(v, output_from<float, kK>(out.encode(2 * x - 1))), Result::kOk);
+        if (learner->renormalisations() == renorms) continue;
+        renorms = learner->renormalisations();
+        for (int k = 0; k < kK; ++k) {
+            double m = 0, g = 0;
+            for (int j = 0; j < kM; ++j) {
+                const double c = static_cast<double>(learner->linkage(k, j));
+                m += c, g += c * c;
+            }
+            worst_marginal = std::max(
+                worst_marginal, std::abs(static_cast<double>(learner->output_marginal(k)) - m) /
+                                    std::max(m, 1e-30));
+            worst_gram =
+                std::max(worst_gram, std::abs(static_cast<double>(learner->output_gram(k, k)) - g) /
+                                         std::max(g, 1e-30));
+        }
+    }
+    EXPECT_GE(renorms, 5u);
+    EXPECT_LT(worst_marginal, 1e-5);
+    EXPECT_LT(worst_gram, 1e-5);
+}
+
+TEST(QHebbParams, ARenormalisationThresholdThatWouldOverflowTheScalarIsRefused) {
+    auto f = std::make_unique<QHebb<kM, kK, float>>();
+    Params p;
+    p.renormalise_below = 1e-40;  // 1 / s overflows float long before
+    EXPECT_FALSE(f->reset(p));
+    p.q = 1;
+    p.renormalise_below = 1e-16;  // q = 1: the Gram matrix holds 1 / s² terms
+    EXPECT_FALSE(f->reset(p));
+    EXPECT_TRUE(std::make_unique<Learner>()->reset(p));  // double holds them
+    p.renormalise_below = 1e-9;
+    EXPECT_TRUE(f->reset(p));
+}
+
+}  // namespace
+}  // namespace solar::learn::test

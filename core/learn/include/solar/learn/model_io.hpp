@@ -38,6 +38,7 @@ enum class LoadError : std::uint8_t {
     kSizeMismatch,  // M, K or the scalar type differ from the learner's
     kBadChecksum,   // CRC-32 does not match: corrupted
     kBadParams,     // parameters out of their valid ranges
+    kBadValues,     // a scale or linkage value that no learner can hold (non-finite, < 0)
 };
 
 [[nodiscard]] constexpr std::string_view to_string(LoadError e) noexcept {
@@ -56,6 +57,8 @@ enum class LoadError : std::uint8_t {
             return "bad_checksum";
         case LoadError::kBadParams:
             return "bad_params";
+        case LoadError::kBadValues:
+            return "bad_values";
     }
     return "unknown";
 }

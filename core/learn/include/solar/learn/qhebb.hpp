@@ -209,6 +209,14 @@ public:
     [[nodiscard]] S linkage(int k, int j) const noexcept {
         return power_.root(s_) * root_[at(k, j)];
     }
+    // Σ_j C(k, j) and Σ_j C(k, j) C(l, j), from the caches the prediction and the match read.
+    [[nodiscard]] S output_marginal(int k) const noexcept {
+        return power_.root(s_) * marginal_[static_cast<std::size_t>(k)];
+    }
+    [[nodiscard]] S output_gram(int k, int l) const noexcept {
+        const S r = power_.root(s_);
+        return r * r * gram_[static_cast<std::size_t>(k * K + l)];
+    }
     [[nodiscard]] S column_weight(int j) const noexcept {
         return weight_[static_cast<std::size_t>(j)];
     }
