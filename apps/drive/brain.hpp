@@ -26,8 +26,7 @@ struct Brain {
     config::Features features;
     config::SteerLearner steer;
     config::ThrottleLearner throttle;
-    config::SteerRegression regression{config::kRegressionForgetting,
-                                       config::kRegressionPriorVariance};
+    config::SteerRegression regression{config::regression_params()};
     learn::ModelScratch<config::kInputs, config::kSteerChannels, config::Scalar> steer_scratch;
     learn::ModelScratch<config::kInputs, config::kThrottleChannels, config::Scalar>
         throttle_scratch;

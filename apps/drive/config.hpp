@@ -52,7 +52,17 @@ using SteerRegression = learn::LocalRegression<kSteerChannels, Features::kRegres
 [[nodiscard]] constexpr learn::Params throttle_params() noexcept {
     return learner_params();
 }
-inline constexpr Scalar kRegressionForgetting = 1;      // RLS: never forgets
-inline constexpr Scalar kRegressionPriorVariance = 10;  // initial P = 10 I
+// The local regressions (RLS per steering channel): the coefficients may drift by DRIFT x the
+// prior variance per lesson (a random walk), so a changed road or light matters within a few
+// thousand lessons of a channel, not after as long as the car was taught; a channel with little
+// training (after a reboot: none, the regressions are not saved) defers to the association by
+// n / (n + 20).
+[[nodiscard]] constexpr learn::RegressionParams<Scalar> regression_params() noexcept {
+    learn::RegressionParams<Scalar> p;
+    p.drift = 1e-6f;
+    p.prior_variance = 10;  // initial P = 10 I
+    p.shrink_weight = 20;
+    return p;
+}
 
 }  // namespace solar::drive::config

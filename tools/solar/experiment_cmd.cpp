@@ -411,7 +411,8 @@ int run_steer(const ExperimentOptions& o) {
         bool regression = false;
         std::unique_ptr<SteerLearner> learner = std::make_unique<SteerLearner>();
         std::unique_ptr<ln::LocalRegression<kSK, kZP, float>> local =
-            std::make_unique<ln::LocalRegression<kSK, kZP, float>>(1.f, 10.f);
+            std::make_unique<ln::LocalRegression<kSK, kZP, float>>(
+                ln::RegressionParams<float>{0.f, 10.f});
         std::vector<double> pred;
     };
     ln::Params base;
@@ -637,6 +638,10 @@ int run_model_info(const std::string& path, bool as_json) {
                 return std::string("CRC-32 mismatch: the file is corrupted");
             case ln::LoadError::kBadParams:
                 return std::string("parameters out of range");
+            case ln::LoadError::kBadValues:
+                return std::string(
+                    "a scale outside [renormalise_below, 1] or a linkage value that is negative, "
+                    "NaN or infinite");
             case ln::LoadError::kSizeMismatch:
                 return std::string("size mismatch");
         }

@@ -49,7 +49,10 @@ TEST(ModelIo, RoundTripIsBitExact) {
     ASSERT_EQ(load_model(*b, file, *scratch), LoadError::kOk);
     EXPECT_EQ(bytes_of(*b), file);
     EXPECT_EQ(b->samples(), a->samples());
-    for (int j = 0; j < kM; ++j) EXPECT_EQ(a->column_weight(j), b->column_weight(j));
+    // Weights are derived from D (the loaded marginal is recomputed exactly, the original's was
+    // kept by increments since its last renormalisation): equal to float rounding.
+    for (int j = 0; j < kM; ++j)
+        EXPECT_NEAR(a->column_weight(j), b->column_weight(j), 1e-5f * (1 + a->column_weight(j)));
     const ModelInfo info = inspect_model(file);
     EXPECT_EQ(info.status, LoadError::kOk);
     EXPECT_EQ(info.inputs, static_cast<std::uint32_t>(kM));
@@ -77,9 +80,11 @@ TEST(ModelIo, EachDamageIsRefusedWithItsOwnErrorAndTheLearnerIsUnchanged) {
     magic[0] = std::byte{'X'};
     EXPECT_EQ(load_model(*target, magic, *scratch), LoadError::kBadMagic);
 
-    auto version = good;
-    version[4] = std::byte{2};
-    EXPECT_EQ(load_model(*target, version, *scratch), LoadError::kBadVersion);
+    for (const int v : {1, 3}) {  // version 1 stored stale input weights
+        auto version = good;
+        version[4] = static_cast<std::byte>(v);
+        EXPECT_EQ(load_model(*target, version, *scratch), LoadError::kBadVersion);
+    }
 
     auto other = std::make_unique<QHebb<kM + 1, kK, float>>();
     std::vector<std::byte> other_file(model_bytes<kM + 1, kK, float>());

@@ -323,8 +323,10 @@ TEST(QHebbWeighting, WeightedPredictionsEqualTheDenseReference) {
             const Eigen::VectorXd r = ref.predict_weighted(as_pairs(probe), [&](int j) {
                 return w == Weighting::kDivergence ? ref.divergence(j) : ref.coherence(j, 3);
             });
+            // Relative to the unweighted vote: weights near 0 are differences of close numbers.
+            const double scale = ref.predict(as_pairs(probe)).cwiseAbs().maxCoeff();
             for (int k = 0; k < kK; ++k)
-                EXPECT_NEAR(u(k), r(k), 1e-9 * r.cwiseAbs().maxCoeff())
+                EXPECT_NEAR(u(k), r(k), 1e-9 * scale)
                     << "weighting " << static_cast<int>(w) << " x " << x << " k " << k;
         }
     }

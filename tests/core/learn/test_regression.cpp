@@ -15,9 +15,13 @@ constexpr int kK = 9, kP = 4;
 using Reg = LocalRegression<kK, kP, double>;
 const ch::Encoder<ch::Cos2Basis, ch::LinearLayout<double, kK>> kOut({-1.0, 1.0});
 
+std::unique_ptr<Reg> regression(double drift, double prior_variance) {
+    return std::make_unique<Reg>(Reg::Params{drift, prior_variance});
+}
+
 TEST(LocalRegression, EachChannelIsWeightedLeastSquares) {
     const double lambda = 1.0, prior = 4;
-    auto reg = std::make_unique<Reg>(lambda, prior);
+    auto reg = regression(0.0, prior);
     std::mt19937_64 rng(11);
     std::normal_distribution<double> g(0.0, 1.0);
     std::uniform_real_distribution<double> unit(-1.0, 1.0);
@@ -59,7 +63,7 @@ TEST(LocalRegression, EachChannelIsWeightedLeastSquares) {
 }
 
 TEST(LocalRegression, AChannelThatNeverTrainedDefersToTheAssociation) {
-    auto reg = std::make_unique<Reg>(1.0, 10.0);
+    auto reg = regression(0.0, 10.0);
     // Trained only around y = +0.5: the channels near -0.5 know nothing.
     for (int n = 0; n < 500; ++n) {
         const Eigen::Vector4d z(1.0, 0.1 * (n % 7), 0.0, 0.0);
@@ -69,14 +73,17 @@ TEST(LocalRegression, AChannelThatNeverTrainedDefersToTheAssociation) {
     const ch::Dense<double, kK> at_left = kOut.encode_dense(-0.5);
     const auto left = ch::decode_local<1>(kOut.layout(), at_left).strongest();
     EXPECT_DOUBLE_EQ(reg->refine(left, at_left, z, -0.5), -0.5);
-    // Where it trained a lot, the regression speaks (the association is only the fallback).
+    // Where it trained a lot, the regression speaks; the association (here a wrong 0) only
+    // weighs in through the window's outer channels, which trained less.
     const ch::Dense<double, kK> at_right = kOut.encode_dense(0.5);
     const auto right = ch::decode_local<1>(kOut.layout(), at_right).strongest();
-    EXPECT_NEAR(reg->refine(right, at_right, z, 0.0), 0.5, 0.03);
+    const double v = reg->refine(right, at_right, z, 0.0);
+    EXPECT_GT(v, 0.4);
+    EXPECT_LT(v, 0.5);
 }
 
 TEST(LocalRegression, AFewSamplesMoveTheValueOnlyPartWayFromTheAssociation) {
-    auto reg = std::make_unique<Reg>(1.0, 10.0);
+    auto reg = regression(0.0, 10.0);
     const Eigen::Vector4d z(1.0, 0.0, 0.0, 0.0);
     const auto u = output_from<double, kK>(kOut.encode(0.0));
     for (int n = 0; n < 2; ++n) ASSERT_TRUE(reg->train(z, 0.2, u));
@@ -87,20 +94,22 @@ TEST(LocalRegression, AFewSamplesMoveTheValueOnlyPartWayFromTheAssociation) {
     EXPECT_LT(v, 0.1);  // ... but two samples do not outweigh the association
 }
 
-TEST(LocalRegression, ForgettingFollowsAChangeAndNeverWindsUp) {
+constexpr double kDrift = 1e-6;
+
+TEST(LocalRegression, DriftFollowsAChangeAndNeverWindsUp) {
     // 10^4 samples that all look alike (one direction of the features), then the answer changes.
-    auto reg = std::make_unique<Reg>(0.999, 10.0);
+    auto reg = regression(kDrift, 10.0);
     const Eigen::Vector4d z(1.0, 0.4, 0.7, 0.2);
     const auto u = output_from<double, kK>(kOut.encode(0.0));
     const int k = kOut.encode(0.0).first + 1;
     for (int n = 0; n < 10'000; ++n) ASSERT_TRUE(reg->train(z, 0.2, u));
-    // Directions the data never excites keep their prior variance: no wind-up.
+    // Directions the data never excites keep at most their prior variance: no wind-up.
     EXPECT_LE(reg->covariance(k).trace(), 4 * 10.0 * (1 + 1e-9));
-    EXPECT_GT(reg->covariance(k).trace(), 3 * 10.0 * (1 - 1e-9));
+    EXPECT_GT(reg->covariance(k).trace(), 3 * 10.0 * (1 - 1e-6));
     for (int n = 0; n < 3'000; ++n) ASSERT_TRUE(reg->train(z, -0.2, u));
     EXPECT_NEAR(reg->channel_value(k, z), -0.2, 0.03);
     // Without forgetting the old answer still dominates.
-    auto rigid = std::make_unique<Reg>(1.0, 10.0);
+    auto rigid = regression(0.0, 10.0);
     for (int n = 0; n < 10'000; ++n) ASSERT_TRUE(rigid->train(z, 0.2, u));
     for (int n = 0; n < 3'000; ++n) ASSERT_TRUE(rigid->train(z, -0.2, u));
     EXPECT_GT(rigid->channel_value(k, z), 0.05);

@@ -7,6 +7,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
+#include <limits>
 #include <span>
 #include <string_view>
 
@@ -16,18 +17,18 @@
 namespace solar::learn {
 
 // Layout (all little-endian):
-//   0  char[4] "SQHB"      4 u16 version (1)      6 u8 scalar bytes (4, 8)   7 u8 0
+//   0  char[4] "SQHB"      4 u16 version (2)      6 u8 scalar bytes (4, 8)   7 u8 0
 //   8  u32 M               12 u32 K
 //   16 f64 x 11: q, gamma, gamma_positive, gamma_negative, coherence_power, marginal_power,
 //                renormalise_below, match_high, match_low, coherence_high, coherence_low
 //   104 u8 weighting  105 u8 normalise_columns  106 u16 0  108 u32 0
 //   112 u64 samples   120 f64 scale
-//   128 K*M scalars: D, column by column (K per input channel)
-//   then M scalars: the cached input weights (refreshed only where updates touched, so they
-//        are state, not derivable from D)
+//   128 K*M scalars: D, column by column (K per input channel); finite and >= 0
 //   end u32 CRC-32 of every byte before it
+// The scale lies in [renormalise_below, 1] (it is folded back into D before it falls below).
+// Version 1 also stored the input weights; they are derived from D now (version 1 is refused).
 inline constexpr std::array<char, 4> kModelMagic{'S', 'Q', 'H', 'B'};
-inline constexpr std::uint16_t kModelVersion = 1;
+inline constexpr std::uint16_t kModelVersion = 2;
 inline constexpr std::size_t kModelHeaderBytes = 128;
 
 enum class LoadError : std::uint8_t {
@@ -125,10 +126,8 @@ struct ModelInfo {
     p.normalise_columns = get<std::uint8_t>(in, 105) != 0;
     info.samples = get<std::uint64_t>(in, 112);
     info.scale = get<double>(in, 120);
-    info.bytes =
-        kModelHeaderBytes +
-        (static_cast<std::size_t>(info.inputs) * info.outputs + info.inputs) * info.scalar_bytes +
-        4;
+    info.bytes = kModelHeaderBytes +
+                 static_cast<std::size_t>(info.inputs) * info.outputs * info.scalar_bytes + 4;
     if (in.size() < info.bytes) return info;  // truncated
     if (in.size() > info.bytes) {
         info.status = LoadError::kTruncated;  // a length that disagrees with the header
@@ -139,13 +138,30 @@ struct ModelInfo {
         info.status = LoadError::kBadChecksum;
         return info;
     }
-    info.status = (p.valid() && info.scale > 0) ? LoadError::kOk : LoadError::kBadParams;
+    const double scalar_max = info.scalar_bytes == 4
+                                  ? static_cast<double>(std::numeric_limits<float>::max())
+                                  : std::numeric_limits<double>::max();
+    if (!fits_scalar(p, scalar_max, info.inputs)) {
+        info.status = LoadError::kBadParams;
+        return info;
+    }
+    // NaN fails every comparison, so these refuse it too.
+    const bool scale_ok = info.scale >= p.renormalise_below && info.scale <= 1.0;
+    bool values_ok = scale_ok && (info.scalar_bytes == 4 || info.scalar_bytes == 8);
+    const std::size_t n = static_cast<std::size_t>(info.inputs) * info.outputs;
+    for (std::size_t i = 0; values_ok && i < n; ++i) {
+        const std::size_t at = kModelHeaderBytes + i * info.scalar_bytes;
+        const double d =
+            info.scalar_bytes == 4 ? static_cast<double>(get<float>(in, at)) : get<double>(in, at);
+        values_ok = d >= 0 && d <= std::numeric_limits<double>::max();
+    }
+    info.status = values_ok ? LoadError::kOk : LoadError::kBadValues;
     return info;
 }
 
 template <int M, int K, num::Real S>
 [[nodiscard]] constexpr std::size_t model_bytes() noexcept {
-    return kModelHeaderBytes + (static_cast<std::size_t>(M) * K + M) * sizeof(S) + 4;
+    return kModelHeaderBytes + static_cast<std::size_t>(M) * K * sizeof(S) + 4;
 }
 
 // Writes the learner into out (which must hold model_bytes()); returns bytes written, 0 if small.
@@ -179,17 +195,15 @@ std::size_t save_model(const QHebb<M, K, S>& learner, std::span<std::byte> out) 
     put<double>(out, 120, static_cast<double>(learner.scale()));
     const std::size_t d_bytes = learner.raw().size() * sizeof(S);
     std::memcpy(out.data() + kModelHeaderBytes, learner.raw().data(), d_bytes);
-    std::memcpy(out.data() + kModelHeaderBytes + d_bytes, learner.weights().data(), M * sizeof(S));
     put<std::uint32_t>(out, n - 4, crc32(std::span<const std::byte>(out.data(), n - 4)));
     return n;
 }
 
-// Loads a model; on any error the learner is left exactly as it was. `scratch` holds D and
-// the weights while they are checked (static storage, like the learner).
+// Loads a model; on any error the learner is left exactly as it was. `scratch` holds D while
+// it is checked (static storage, like the learner).
 template <int M, int K, num::Real S>
 struct ModelScratch {
     std::array<S, static_cast<std::size_t>(K) * M> d{};
-    std::array<S, static_cast<std::size_t>(M)> weights{};
 };
 
 template <int M, int K, num::Real S>
@@ -204,11 +218,13 @@ LoadError load_model(QHebb<M, K, S>& learner, std::span<const std::byte> in,
     if (info.inputs != static_cast<std::uint32_t>(M) ||
         info.outputs != static_cast<std::uint32_t>(K) || info.scalar_bytes != sizeof(S))
         return LoadError::kSizeMismatch;
+    // Parameters this scalar cannot hold at this size (e.g. a threshold that overflows float).
+    if (!QHebb<M, K, S>::fits(info.params)) return LoadError::kBadParams;
     const std::size_t d_bytes = scratch.d.size() * sizeof(S);
     std::memcpy(scratch.d.data(), in.data() + kModelHeaderBytes, d_bytes);
-    std::memcpy(scratch.weights.data(), in.data() + kModelHeaderBytes + d_bytes, M * sizeof(S));
-    learner.restore(info.params, scratch.d, scratch.weights, static_cast<S>(info.scale),
-                    info.samples);
+    for (const S d : scratch.d)
+        if (!num::is_finite(d)) return LoadError::kBadValues;  // a double beyond float's range
+    learner.restore(info.params, scratch.d, static_cast<S>(info.scale), info.samples);
     return LoadError::kOk;
 }
 

@@ -1,6 +1,7 @@
 // The learner's run-time parameters (stored in model files) and result codes.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <string_view>
 
@@ -38,6 +39,20 @@ struct Params {
                static_cast<std::uint8_t>(weighting) <= 2;
     }
 };
+
+// Whether valid parameters stay representable in a scalar whose largest value is `scalar_max`
+// for a learner with `inputs` input channels: the lazy scale falls to renormalise_below·(1-γ)
+// before it is folded back, so increments reach γ/s and the Gram matrix holds `inputs` terms of
+// (1/s)^(2/q); both must stay a millionth below the maximum (float: renormalise_below above
+// ~1e-32, and above ~5e-15 for q = 1 with 10^4 inputs).
+[[nodiscard]] inline bool fits_scalar(const Params& p, double scalar_max, double inputs) noexcept {
+    if (!p.valid()) return false;
+    const double s_min =
+        p.renormalise_below * (1.0 - (p.gamma > p.gamma_positive ? p.gamma : p.gamma_positive));
+    const double limit = scalar_max * 1e-6;
+    if (!(1.0 / s_min < limit)) return false;
+    return 2.0 / p.q * -std::log(s_min) < std::log(limit / inputs);
+}
 
 enum class Result : std::uint8_t {
     kOk = 0,

@@ -6,6 +6,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 
 #include "solar/channels/code.hpp"
 #include "solar/channels/decoder.hpp"
@@ -69,9 +70,12 @@ struct Power {
 }  // namespace detail
 
 // Inputs M, output channels K (compile time), scalar S. The linkage C = (s·D)^(1/q) is kept
-// as D and a lazy scale s; the q-th roots of D, the column sums, the output marginal and the
-// output Gram matrix are cached and refreshed only where an update touched. Large: construct
-// it in static storage or as a member of a statically allocated object, never on the stack.
+// as D and a lazy scale s; the q-th roots of D, the column sums and per-column statistics
+// (coherence weight, Σ p log p) are cached and recomputed for the columns an update touched;
+// the output marginal and Gram matrix are updated incrementally and recomputed exactly at
+// every renormalisation (float increments drift otherwise). Divergence weights are computed at
+// predict time against the current marginal, so they never go stale. Large: construct it in
+// static storage or as a member of a statically allocated object, never on the stack.
 template <int M, int K, num::Real S = float>
 class QHebb {
 public:
@@ -83,15 +87,21 @@ public:
 
     QHebb() noexcept { reset(Params{}); }
 
+    // Whether p is valid and stays representable in S at this size (see fits_scalar).
+    [[nodiscard]] static bool fits(const Params& p) noexcept {
+        return fits_scalar(p, static_cast<double>(std::numeric_limits<S>::max()), M);
+    }
+
     // Forgets everything and takes the given parameters; false (and no change) if invalid.
     bool reset(const Params& p) noexcept {
-        if (!p.valid()) return false;
+        if (!fits(p)) return false;
         params_ = p;
         power_.set(p.q);
         d_.fill(S{0});
         root_.fill(S{0});
         colsum_.fill(S{0});
         weight_.fill(p.weighting == Weighting::kNone ? S{1} : S{0});
+        negentropy_.fill(S{0});
         marginal_.fill(S{0});
         gram_.fill(S{0});
         s_ = S{1};
@@ -129,7 +139,7 @@ public:
                 const S old = d_[at(k, j)];
                 set_element(k, j, old > dec ? old - dec : S{0});
             }
-            refresh_weight(j);
+            refresh_column(j);
         }
         return Result::kOk;
     }
@@ -141,9 +151,10 @@ public:
     bool predict(const In& v, Output& u) const noexcept {
         u.setZero();
         if (!v.valid) return false;
-        accumulate_prediction(v, u, true);
+        const LogMarginal lm = log_marginal();
+        accumulate_prediction(v, u, true, lm);
         if (params_.weighting != Weighting::kNone && !(u.sum() > S{0}))
-            accumulate_prediction(v, u, false);
+            accumulate_prediction(v, u, false, lm);
         if (!params_.normalise_columns) u *= power_.root(s_);
         if (params_.marginal_power > 0) {
             S total{0};
@@ -217,38 +228,62 @@ public:
         const S r = power_.root(s_);
         return r * r * gram_[static_cast<std::size_t>(k * K + l)];
     }
-    [[nodiscard]] S column_weight(int j) const noexcept {
-        return weight_[static_cast<std::size_t>(j)];
-    }
+    // The weight input j votes with now (for divergence weighting: against today's marginal).
+    [[nodiscard]] S column_weight(int j) const noexcept { return weight_of(j, log_marginal()); }
 
     // Raw state for model files: D (column-major, K per column), and its scale.
     [[nodiscard]] const std::array<S, static_cast<std::size_t>(K) * M>& raw() const noexcept {
         return d_;
     }
-    [[nodiscard]] const std::array<S, static_cast<std::size_t>(M)>& weights() const noexcept {
-        return weight_;
-    }
-    // Replaces the state with D, the input weights, scale and sample count (model loading);
-    // the derivable caches are rebuilt from D.
-    void restore(const Params& p, const std::array<S, static_cast<std::size_t>(K) * M>& d,
-                 const std::array<S, static_cast<std::size_t>(M)>& weights, S scale,
+    // Replaces the state with D, scale and sample count (model loading); every cache is
+    // rebuilt from D. False (and nothing changed) if p does not fit this learner.
+    bool restore(const Params& p, const std::array<S, static_cast<std::size_t>(K) * M>& d, S scale,
                  std::uint64_t samples) noexcept {
-        reset(p);
+        if (!reset(p)) return false;
         d_ = d;
         s_ = scale;
         samples_ = samples;
         rebuild();
-        weight_ = weights;
+        return true;
     }
 
 private:
+    using LogMarginal = std::array<S, static_cast<std::size_t>(K)>;
+
+    // log p(y = k) of the current output marginal (0 where it is empty: no column has mass there).
+    [[nodiscard]] LogMarginal log_marginal() const noexcept {
+        LogMarginal lm{};
+        if (params_.weighting != Weighting::kDivergence) return lm;
+        S total{0};
+        for (const S m : marginal_) total += m;
+        if (!(total > S{0})) return lm;
+        for (int k = 0; k < K; ++k) {
+            const S m = marginal_[static_cast<std::size_t>(k)];
+            lm[static_cast<std::size_t>(k)] = m > S{0} ? num::log(m / total) : S{0};
+        }
+        return lm;
+    }
+
+    // w_j: 1, κ_j^p (cached), or KL(p_j ‖ marginal) = Σ p log p − Σ_k p_k log m_k, clamped at 0.
+    [[nodiscard]] S weight_of(int j, const LogMarginal& lm) const noexcept {
+        if (params_.weighting != Weighting::kDivergence)
+            return weight_[static_cast<std::size_t>(j)];
+        const S cs = colsum_[static_cast<std::size_t>(j)];
+        if (!(cs > S{0})) return S{0};
+        const S* col = &root_[at(0, j)];
+        S cross{0};
+        for (int k = 0; k < K; ++k) cross += col[k] * lm[static_cast<std::size_t>(k)];
+        const S w = negentropy_[static_cast<std::size_t>(j)] - cross / cs;
+        return w > S{0} ? w : S{0};
+    }
+
     template <class In>
-    void accumulate_prediction(const In& v, Output& u, bool weighted) const noexcept {
+    void accumulate_prediction(const In& v, Output& u, bool weighted,
+                               const LogMarginal& lm) const noexcept {
         u.setZero();
         for (int e = 0; e < v.count; ++e) {
             const int j = v.index[static_cast<std::size_t>(e)];
-            S f = (weighted ? weight_[static_cast<std::size_t>(j)] : S{1}) *
-                  v.value[static_cast<std::size_t>(e)];
+            S f = (weighted ? weight_of(j, lm) : S{1}) * v.value[static_cast<std::size_t>(e)];
             if (params_.normalise_columns) {
                 const S cs = colsum_[static_cast<std::size_t>(j)];
                 if (!(cs > S{0})) continue;
@@ -288,7 +323,7 @@ private:
                 const S x = power_.pow(u.value[static_cast<std::size_t>(o)] * vj) * inc;
                 set_element(k, j, d_[at(k, j)] + x);
             }
-            refresh_weight(j);
+            refresh_column(j);
         }
         ++samples_;
         if (s_ < static_cast<S>(params_.renormalise_below)) renormalise();
@@ -303,7 +338,6 @@ private:
         const S delta = new_root - old_root;
         d_[i] = value;
         root_[i] = new_root;
-        colsum_[static_cast<std::size_t>(j)] += delta;
         marginal_[static_cast<std::size_t>(k)] += delta;
         const S* col = &root_[at(0, j)];
         for (int l = 0; l < K; ++l) {
@@ -314,13 +348,16 @@ private:
         gram_[static_cast<std::size_t>(k * K + k)] += new_root * new_root - old_root * old_root;
     }
 
-    void refresh_weight(int j) noexcept {
-        if (params_.weighting == Weighting::kNone) return;
+    // After column j changed: its sum exactly (an increment per element would drift), and its
+    // coherence weight or Σ p log p, whichever the weighting reads.
+    void refresh_column(int j) noexcept {
         const S* col = &root_[at(0, j)];
-        const S cs = colsum_[static_cast<std::size_t>(j)];
-        S w{0};
-        if (cs > S{0}) {
-            if (params_.weighting == Weighting::kCoherence) {
+        S cs{0};
+        for (int k = 0; k < K; ++k) cs += col[k];
+        colsum_[static_cast<std::size_t>(j)] = cs;
+        if (params_.weighting == Weighting::kCoherence) {
+            S w{0};
+            if (cs > S{0}) {
                 // Coherence of the column's strongest 3-channel window.
                 int best = 0;
                 S best_sum{-1};
@@ -331,49 +368,49 @@ private:
                 const S kappa =
                     channels::detail::window_coherence(col[best], col[best + 1], col[best + 2]);
                 w = std::pow(kappa, static_cast<S>(params_.coherence_power));
-            } else {
-                S total{0};
-                for (const S m : marginal_) total += m;
+            }
+            weight_[static_cast<std::size_t>(j)] = w;
+        } else if (params_.weighting == Weighting::kDivergence) {
+            S h{0};
+            if (cs > S{0})
                 for (int k = 0; k < K; ++k) {
                     const S p = col[k] / cs;
-                    const S pm =
-                        total > S{0} ? marginal_[static_cast<std::size_t>(k)] / total : S{0};
-                    if (p > S{0} && pm > S{0}) w += p * num::log(p / pm);
+                    if (p > S{0}) h += p * num::log(p);
                 }
-            }
+            negentropy_[static_cast<std::size_t>(j)] = h;
         }
-        weight_[static_cast<std::size_t>(j)] = w;
     }
 
-    // Folds the scale back into D (rare): every cached quantity scales exactly.
+    // Folds the scale back into D (rare) and recomputes every cache from it exactly: the
+    // marginal and the Gram matrix were updated by increments, whose rounding drifts in float.
     void renormalise() noexcept {
-        const S r = power_.root(s_);
         for (S& x : d_) x *= s_;
-        for (S& x : root_) x *= r;
-        for (S& x : colsum_) x *= r;
-        for (S& x : marginal_) x *= r;
-        for (S& x : gram_) x *= r * r;
         s_ = S{1};
+        rebuild();
         ++renormalisations_;
     }
 
-    // Recomputes every cache from D (after loading a model).
+    // Recomputes every cache from D (after loading a model, and at each renormalisation).
     void rebuild() noexcept {
-        colsum_.fill(S{0});
         marginal_.fill(S{0});
         gram_.fill(S{0});
         for (int j = 0; j < M; ++j) {
+            S* col = &root_[at(0, j)];
             for (int k = 0; k < K; ++k) {
-                const S r = power_.root(d_[at(k, j)]);
-                root_[at(k, j)] = r;
-                colsum_[static_cast<std::size_t>(j)] += r;
-                marginal_[static_cast<std::size_t>(k)] += r;
+                col[k] = power_.root(d_[at(k, j)]);
+                marginal_[static_cast<std::size_t>(k)] += col[k];
             }
-            const S* col = &root_[at(0, j)];
-            for (int k = 0; k < K; ++k)
-                for (int l = 0; l < K; ++l)
+            for (int k = 0; k < K; ++k) {
+                if (col[k] == S{0}) continue;
+                for (int l = k; l < K; ++l)
                     gram_[static_cast<std::size_t>(k * K + l)] += col[k] * col[l];
+            }
+            refresh_column(j);
         }
+        for (int k = 0; k < K; ++k)
+            for (int l = 0; l < k; ++l)
+                gram_[static_cast<std::size_t>(k * K + l)] =
+                    gram_[static_cast<std::size_t>(l * K + k)];
     }
 
     Params params_{};
@@ -381,7 +418,8 @@ private:
     std::array<S, static_cast<std::size_t>(K) * M> d_{};
     std::array<S, static_cast<std::size_t>(K) * M> root_{};
     std::array<S, static_cast<std::size_t>(M)> colsum_{};
-    std::array<S, static_cast<std::size_t>(M)> weight_{};
+    std::array<S, static_cast<std::size_t>(M)> weight_{};      // 1, or κ^p (coherence)
+    std::array<S, static_cast<std::size_t>(M)> negentropy_{};  // Σ p log p (divergence)
     std::array<S, static_cast<std::size_t>(K)> marginal_{};
     std::array<S, static_cast<std::size_t>(K) * K> gram_{};
     S s_{1};

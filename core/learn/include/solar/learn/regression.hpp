@@ -15,14 +15,11 @@ namespace solar::learn {
 // How a LocalRegression learns and how far it trusts itself.
 template <num::Real S>
 struct RegressionParams {
-    // Forgetting per training sample of a channel, in (0, 1]: 1 never forgets (P then shrinks
-    // like 1/n, and a changed road takes as long to matter as the old one was taught); λ < 1
-    // remembers about 1 / (1 - λ) of the channel's own samples along what they inform.
-    S forgetting{1};
-    S prior_variance{100};  // initial P = prior_variance * I
-    // The floor: trace(P) >= min_trace_fraction * prior_variance * P features, so a channel that
-    // has seen very much can still adapt (with λ < 1 the forgetting keeps P above it anyway).
-    S min_trace_fraction{static_cast<S>(1e-6)};
+    // How fast the answer may change, as the variance a coefficient may drift per lesson of its
+    // channel, relative to prior_variance (a Kalman random walk). 0 never forgets: P shrinks like
+    // 1/n, and a changed road takes as long to matter as the old one was taught.
+    S drift{0};
+    S prior_variance{100};  // initial P = prior_variance * I, and the ceiling of P's diagonal
     // A channel's estimate is shrunk towards the association's own value by
     // n / (n + shrink_weight), n its (forgotten) training weight: a channel that never trained
     // says nothing, one that trained on a few samples says little.
@@ -38,8 +35,6 @@ public:
     using Params = RegressionParams<S>;
 
     explicit LocalRegression(const Params& p = {}) noexcept : p_(p) { reset(); }
-    LocalRegression(S forgetting, S prior_variance) noexcept
-        : LocalRegression(Params{forgetting, prior_variance}) {}
     void reset() noexcept {
         for (auto& t : theta_) t.setZero();
         for (auto& c : cov_) c = Cov::Identity() * p_.prior_variance;
@@ -53,9 +48,7 @@ public:
     template <class Out>
     bool train(const Features& z, S y, const Out& u) noexcept {
         if (!z.allFinite() || !num::is_finite(y) || !u.valid) return false;
-        const S lambda = p_.forgetting;
-        const S f = (S{1} - lambda) / lambda;
-        const S min_trace = p_.prior_variance * static_cast<S>(P) * p_.min_trace_fraction;
+        const S q = p_.drift * p_.prior_variance;
         for (int o = 0; o < u.count; ++o) {
             const int k = u.index[static_cast<std::size_t>(o)];
             const S a = u.value[static_cast<std::size_t>(o)] / S{1.5};
@@ -63,13 +56,19 @@ public:
             Cov& cv = cov_[static_cast<std::size_t>(k)];
             Features& th = theta_[static_cast<std::size_t>(k)];
             const Features pz = cv * z;
-            const S denom = lambda / a + z.dot(pz);
-            const Features g = pz / denom;
-            th += g * (y - th.dot(z));
-            cv = (cv - g * pz.transpose()) / lambda;
-            (void)f, (void)min_trace;
-            S& n = weight_[static_cast<std::size_t>(k)];
-            n = lambda * n + a;
+            const S denom = S{1} / a + z.dot(pz);
+            th += pz * ((y - th.dot(z)) / denom);
+            cv.noalias() -= (pz / denom) * pz.transpose();
+            // The coefficients may drift (a random walk of variance q per lesson): P grows by q
+            // on its diagonal up to the prior variance. Where lessons inform, this is the floor
+            // that keeps the gain from vanishing; elsewhere P stays bounded (no wind-up).
+            if (q > S{0})
+                for (int i = 0; i < P; ++i) {
+                    S& d = cv(i, i);
+                    d = d + q < p_.prior_variance ? d + q
+                                                  : (d < p_.prior_variance ? p_.prior_variance : d);
+                }
+            weight_[static_cast<std::size_t>(k)] += a;
         }
         ++trained_;
         return true;
@@ -104,8 +103,7 @@ public:
             const S w = u(k);
             if (!(w > S{0})) continue;
             const S n = weight_[static_cast<std::size_t>(k)];
-            const S trust = S{1};
-            (void)n;
+            const S trust = n > S{0} ? n / (n + p_.shrink_weight) : S{0};
             num_ += w * (trust * channel_value(k, z) + (S{1} - trust) * fallback);
             den += w;
         }
