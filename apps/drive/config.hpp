@@ -45,6 +45,10 @@ using SteerRegression = learn::LocalRegression<kSteerChannels, Features::kRegres
     // under unfamiliar light the match falls to 0.7-0.9.
     p.match_low = 0.9;
     p.coherence_low = 0.01;
+    // Sure enough to learn from its own steering (when self-reinforcement is on): the median
+    // match on a familiar loop is 0.99 and the median coherence 0.23 (obstacle: 0.96 / 0.03).
+    p.match_high = 0.98;
+    p.coherence_high = 0.15;
     return p;
 }
 // Throttle: KL weighting as the steering. While the speed has been constant every column is

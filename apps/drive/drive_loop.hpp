@@ -34,6 +34,10 @@ struct Settings {
     int confident_frames = 10;         // consecutive sure frames that clear it
     hal::StampNs save_period_ns = 30 * hal::kNsPerS;  // while armed and learning
     double prior_softness = 0.15;  // of the route prior's side preference (stick units)
+    // Self-reinforcement (ALGORITHMS.md 4): while the car drives itself and the self-assessment
+    // says it may (match >= match_high and coherence >= coherence_high of the learner's params),
+    // its own steering is a lesson at this rate. 0: off (the default; see the README's figures).
+    double self_reinforce_rate = 0;
 };
 
 // Everything one loop step decided, for telemetry, logs and reports.
@@ -58,11 +62,13 @@ struct StepRecord {
     int chosen_mode = -1;
     can::RoutePrior route = can::RoutePrior::kNone;
     bool needs_supervision = false;
+    bool self_reinforced = false;  // the car's own steering was learned from (Settings)
     bool saved = false;
 };
 
 struct LoopCounters {
     std::uint64_t steps = 0, frames = 0, lessons = 0, rejected_lessons = 0, reinforcements = 0;
+    std::uint64_t self_reinforcements = 0;
     std::uint64_t saves = 0, save_failures = 0, can_tx_failures = 0, can_rx_frames = 0;
     std::uint64_t rc_bridge_frames = 0, can_echoes = 0;
 };
@@ -179,6 +185,9 @@ public:
                 ++counters_.reinforcements;
             dirty_ = true;
         }
+        if (s_.self_reinforce_rate > 0 && a.learner_steers && !a.lesson && features_ok &&
+            r.predicted && !r.needs_supervision)
+            self_reinforce(r);
 
         // Persistence: periodically while armed, and when the car is disarmed.
         const bool disarmed_now = was_armed && !modes_.armed();
@@ -356,6 +365,20 @@ private:
         b_.regression.train(b_.features.thumb, target, u);
         ++counters_.lessons;
         r.lesson = true;
+        dirty_ = true;
+    }
+
+    // The car's own steering as a lesson, where the self-assessment is sure of it.
+    void self_reinforce(StepRecord& r) noexcept {
+        const auto act = learn::output_from<config::Scalar, config::kSteerChannels>(
+            steer_enc_.encode(r.pred_steer));
+        const auto as = b_.steer.assess(b_.features.input, act, r.coherence);
+        if (!as.may_self_reinforce) return;
+        if (b_.steer.strengthen(b_.features.input, act, s_.self_reinforce_rate) !=
+            learn::Result::kOk)
+            return;
+        ++counters_.self_reinforcements;
+        r.self_reinforced = true;
         dirty_ = true;
     }
 

@@ -82,7 +82,10 @@ json to_json(const dh::SessionResult& r, const Thresholds& t) {
               {"autonomous_s", r.auto_s},
               {"lessons", r.lessons},
               {"model_saves", r.saves},
-              {"needs_supervision_pct", r.supervision_flag_pct}};
+              {"needs_supervision_pct", r.supervision_flag_pct},
+              {"self_reinforcements", r.counters.self_reinforcements},
+              {"match_p10_p50_p90", r.match_pct},
+              {"coherence_p10_p50_p90", r.coherence_pct}};
     if (r.fork_passages > 0) {
         j["fork_passages"] = r.fork_passages;
         j["fork_correct"] = r.fork_correct;
@@ -158,6 +161,10 @@ int main(int argc, char** argv) {
     bool record = false;
     app.add_flag("--record", record,
                  "Write a drive log per scenario (SCENARIO/drive.slog + .sidx; ~19 KB per frame)");
+    app.add_option("--self-reinforce", so.self_reinforce_rate,
+                   "Learn from the car's own confident steering at this rate (0: off)")
+        ->capture_default_str()
+        ->check(CLI::Range(0.0, 0.5));
     app.add_flag("--json", json_out, "Print report.json on stdout instead of the summary");
     CLI11_PARSE(app, argc, argv);
     so.route_priors = !no_priors;

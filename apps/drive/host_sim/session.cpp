@@ -3,6 +3,7 @@
 
 #include "drive/drive_log.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <memory>
@@ -87,7 +88,8 @@ SessionResult run_session(const SessionOptions& o, Brain& brain, const StepHook&
     }
     auto dev = std::make_unique<Devices>(std::move(*sc), o.storage_dir, true);
     hs::Simulation& sim = dev->sim;
-    const Settings settings = settings_for(*dev);
+    Settings settings = settings_for(*dev);
+    settings.self_reinforce_rate = o.self_reinforce_rate;
     auto loop = std::make_unique<Loop>(*dev, brain, settings);
     res.boot = loop->boot();
     std::unique_ptr<log::Writer> rec;
@@ -115,6 +117,7 @@ SessionResult run_session(const SessionOptions& o, Brain& brain, const StepHook&
     double t_hand_over = o.teach_s;
     hs::Metrics at_hand_over;
     double sum_offset = 0, n_offset = 0, in_band = 0, n_follow = 0, flagged = 0, n_auto = 0;
+    std::vector<float> matches, coherences;
     std::uint8_t nav_counter = 0;
     std::uint64_t step = 0;
     if (o.trace) res.trace.reserve(static_cast<std::size_t>((o.teach_s + auto_budget_s) * 31));
@@ -153,6 +156,7 @@ SessionResult run_session(const SessionOptions& o, Brain& brain, const StepHook&
         }
         if (autonomous) {
             n_auto += 1;
+            if (r.predicted) matches.push_back(r.match), coherences.push_back(r.coherence);
             flagged += r.needs_supervision ? 1 : 0;
             if (!sim.scenario().open_area) {
                 const hs::RoadPoint p = sim.scenario().roads.nearest(pose.x_m, pose.y_m);
@@ -194,6 +198,14 @@ SessionResult run_session(const SessionOptions& o, Brain& brain, const StepHook&
     }
     res.follow_in_band_pct = n_follow > 0 ? 100.0 * in_band / n_follow : 0;
     res.supervision_flag_pct = n_auto > 0 ? 100.0 * flagged / n_auto : 0;
+    for (auto [values, out] :
+         {std::pair{&matches, &res.match_pct}, {&coherences, &res.coherence_pct}}) {
+        std::sort(values->begin(), values->end());
+        if (values->empty()) continue;
+        for (std::size_t i = 0; i < 3; ++i)
+            (*out)[i] = static_cast<double>(
+                (*values)[std::min(values->size() - 1, values->size() * (1 + 4 * i) / 10)]);
+    }
     res.counters = loop->counters();
     res.lessons = res.counters.lessons;
     res.saves = res.counters.saves;

@@ -34,6 +34,7 @@ struct SessionOptions {
     std::optional<unsigned long long> seed;  // of the world (default: the scenario's)
     bool trace = true;                       // keep a per-step trace for the report
     std::string record;  // drive log stem (writes record.slog and record.sidx); empty: none
+    double self_reinforce_rate = 0;  // Settings::self_reinforce_rate (0: off)
 };
 
 struct TracePoint {
@@ -64,6 +65,9 @@ struct SessionResult {
     bool follows = false;                     // a person-following scenario
     double follow_in_band_pct = 0;
     double supervision_flag_pct = 0;  // share of autonomous steps with needs-supervision
+    // Percentiles (10, 50, 90) of the self-assessment match and of the chosen mode's coherence
+    // over the autonomous steps with a prediction.
+    std::array<double, 3> match_pct{}, coherence_pct{};
     std::uint64_t lessons = 0, saves = 0;
     LoopCounters counters;
     std::vector<TracePoint> trace;

@@ -71,6 +71,7 @@ LightState Simulation::light() const {
 
 void Simulation::set_servo(hal::Channel c, hal::PulseUs p) {
     const hal::PulseCalibration& cal = servo_cal_[hal::index(c)];
+    servo_pulse_[hal::index(c)] = p;
     const double u = cal.to_normalised(p);
     if (c == hal::Channel::kSteering) {
         pending_steer_ = u * sc_.car.steer_limit_rad;
@@ -121,7 +122,7 @@ void Simulation::on_frame() {
         frame_stamp_ns_ = now_ns_;
     }
     teacher_.update(t, car_, who ? &*who : nullptr);
-    rc_ = teacher_.rc(now_ns_);
+    if (!rc_frozen_) rc_ = teacher_.rc(now_ns_);
     if (rc_lost_) rc_.valid = false;
 
     // Metrics, sampled per frame.

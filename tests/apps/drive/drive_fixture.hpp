@@ -5,6 +5,7 @@
 
 #include <unistd.h>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <string>
 
@@ -31,7 +32,8 @@ inline std::string temp_dir(const std::string& tag) {
 
 struct Car {
     explicit Car(const std::string& scenario, double hand_over_s = 1e9, double duration_s = 120,
-                 SafetyConfig safety = {}, const std::string& storage = temp_dir("car")) {
+                 SafetyConfig safety = {}, const std::string& storage = temp_dir("car"),
+                 const std::function<void(Settings&)>& tweak = {}) {
         std::string error;
         auto sc =
             solar::host_sim::load_scenario(solar::host_sim::resolve_scenario(scenario), error);
@@ -42,6 +44,8 @@ struct Car {
         Settings s = dh::settings_for(*dev);
         safety.frame_period_ns = s.safety.frame_period_ns;
         s.safety = safety;
+        if (tweak) tweak(s);
+        settings = s;
         brain().reset();
         loop = std::make_unique<dh::Loop>(*dev, brain(), s);
         boot = loop->boot();
@@ -52,6 +56,7 @@ struct Car {
         while (dev->sim.now_s() < t_s) step();
         return last;
     }
+    Settings settings;
     std::unique_ptr<dh::Devices> dev;
     std::unique_ptr<dh::Loop> loop;
     BootReport boot;

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <fstream>
 #include <random>
+#include <vector>
 
 #include "drive_fixture.hpp"
 
@@ -12,6 +13,17 @@ namespace solar::drive::test {
 namespace {
 
 constexpr hal::StampNs kMs = hal::kNsPerMs;
+
+// Teaches `seconds` on the loop, disarms over CAN (which saves) and returns the folder.
+std::string taught_storage(const std::string& tag, double seconds) {
+    const std::string dir = temp_dir(tag);
+    Car car("loop", 1e9, 120, {}, dir);
+    car.run_until(seconds);
+    EXPECT_GT(car.loop->counters().lessons, 200u);
+    car.dev->can.inject(can::pack(can::Command{can::ArmRequest::kDisarm}));
+    EXPECT_TRUE(car.step().saved);
+    return dir;
+}
 
 TEST(DriveLoop, BootsDisarmedThenTeachesFromTheSwitch) {
     Car car("loop");
@@ -38,8 +50,11 @@ hal::StampNs time_to_failsafe(Car& car, hal::StampNs detectable_ns, FailsafeCaus
         const StepRecord r = car.step();
         if (r.mode == Mode::kFailsafe) {
             EXPECT_EQ(r.cause, cause);
-            EXPECT_EQ(r.out_steer, 0.f);
-            EXPECT_EQ(r.out_throttle, 0.f);
+            // Neutral as the servo and the ESC received it, not only as the record says.
+            const solar::host_sim::Simulation& sim = car.dev->sim;
+            for (const hal::Channel c : {hal::Channel::kSteering, hal::Channel::kThrottle})
+                EXPECT_EQ(sim.servo_pulse(c), sim.servo_calibration(c).from_normalised(0.0))
+                    << "channel " << static_cast<int>(hal::index(c));
             return r.stamp_ns - detectable_ns;
         }
     }
@@ -70,6 +85,20 @@ TEST(DriveLoop, LostRcFailsafeWithin100ms) {
     const hal::StampNs at = car.dev->sim.now_ns();
     car.dev->sim.set_rc_lost(true);
     const hal::StampNs dt = time_to_failsafe(car, at, FailsafeCause::kRcLost);
+    EXPECT_GE(dt, 0);
+    EXPECT_LE(dt, 100 * kMs);
+}
+
+TEST(DriveLoop, AFrozenReceiverFailsafesWithin100msOfTheTimeout) {
+    // The receiver still says "valid", but its samples stop: the 100 ms timeout must act.
+    Car car("loop");
+    car.run_until(3);
+    ASSERT_EQ(car.last.mode, Mode::kTeach);
+    car.dev->sim.set_rc_frozen(true);
+    const hal::StampNs last_sample = car.dev->sim.rc().stamp_ns;
+    ASSERT_TRUE(car.dev->sim.rc().valid);
+    const hal::StampNs detectable = last_sample + car.settings.safety.rc_timeout_ns;
+    const hal::StampNs dt = time_to_failsafe(car, detectable, FailsafeCause::kRcLost);
     EXPECT_GE(dt, 0);
     EXPECT_LE(dt, 100 * kMs);
 }
@@ -160,15 +189,169 @@ TEST(DriveLoop, BadCanInputIsCountedAndIgnored) {
     EXPECT_EQ(car.last.out_throttle, 0.f);
 }
 
-TEST(DriveLoop, RoutePriorFromCanIsUsed) {
-    Car car("loop");
-    car.run_until(1);
+TEST(DriveLoop, ARoutePriorLeansTheSteeringAndTheSpeedLimitCapsTheThrottle) {
+    // Taught 30 s, then driving: a route prior must move the steering towards its side of the
+    // data's mode (left = +1), and a speed limit must cap the learner's throttle.
+    Car car("loop", 30, 120);
+    car.run_until(31);
+    std::uint8_t counter = 0;
+    for (const auto& [route, sign] :
+         {std::pair{can::RoutePrior::kLeft, 1.f}, std::pair{can::RoutePrior::kRight, -1.f}}) {
+        int leaning = 0, steps = 0, capped = 0;
+        for (int i = 0; i < 60; ++i) {
+            can::Command c;
+            c.route = route;
+            c.speed_limit_mps = 0.6;
+            c.counter = counter++ & 15;
+            car.dev->can.inject(can::pack(c));
+            const StepRecord r = car.step();
+            if (r.mode != Mode::kAutoFull || !r.predicted) continue;
+            ++steps;
+            const float data_mode = r.mode_steer[static_cast<std::size_t>(r.chosen_mode)];
+            EXPECT_GE(sign * (r.pred_steer_assoc - data_mode), -1e-6f) << "at " << r.stamp_ns;
+            leaning += sign * (r.pred_steer_assoc - data_mode) > 0.01f ? 1 : 0;
+            EXPECT_LE(r.out_throttle,
+                      0.6f / static_cast<float>(car.settings.max_speed_mps) + 1e-6f);
+            capped +=
+                r.pred_throttle > 0.6f / static_cast<float>(car.settings.max_speed_mps) ? 1 : 0;
+        }
+        EXPECT_GT(steps, 40) << static_cast<int>(route);
+        EXPECT_GT(leaning, steps / 2) << static_cast<int>(route);
+        EXPECT_GT(capped, 0) << "the limit was below what the learner wanted";
+    }
+}
+
+TEST(DriveLoop, OutputsAreRateLimitedAndAThrottleDropIsImmediate) {
+    Car car("loop", 20, 120);
+    StepRecord prev = car.step();
+    int steer_limited = 0, throttle_limited = 0;
+    while (car.dev->sim.now_s() < 40) {
+        const StepRecord r = car.step();
+        const double dt_s = static_cast<double>(r.stamp_ns - prev.stamp_ns) * 1e-9;
+        // Lock to lock (2 units) in 1/3 s: 6 per second; throttle rises at most 2 per second.
+        const double ds = std::abs(static_cast<double>(r.out_steer - prev.out_steer));
+        const double dt = static_cast<double>(r.out_throttle - prev.out_throttle);
+        EXPECT_LE(ds, 6.0 * dt_s + 1e-5) << r.stamp_ns;
+        EXPECT_LE(dt, 2.0 * dt_s + 1e-5) << r.stamp_ns;
+        steer_limited += std::abs(ds - 6.0 * dt_s) < 1e-5 ? 1 : 0;
+        throttle_limited += std::abs(dt - 2.0 * dt_s) < 1e-5 ? 1 : 0;
+        prev = r;
+    }
+    EXPECT_GT(throttle_limited, 0);  // at the start of teaching the stick jumps to cruise
+    ASSERT_EQ(prev.mode, Mode::kAutoFull);
+    ASSERT_GT(prev.out_throttle, 0.2f);
+    // A lower speed limit takes effect on the very next step: falling is never delayed.
+    can::Command slow;
+    slow.speed_limit_mps = 0.3;
+    car.dev->can.inject(can::pack(slow));
+    const StepRecord r = car.step();
+    EXPECT_FLOAT_EQ(r.out_throttle, 0.3f / static_cast<float>(car.settings.max_speed_mps));
+    // And a disarm zeroes both at once.
+    can::Command disarm{can::ArmRequest::kDisarm};
+    disarm.counter = 1;  // the counter advances by one per command
+    car.dev->can.inject(can::pack(disarm));
+    const StepRecord off = car.step();
+    EXPECT_EQ(off.out_steer, 0.f);
+    EXPECT_EQ(off.out_throttle, 0.f);
+    (void)steer_limited;
+}
+
+TEST(DriveLoop, AnUnsureCarAsksForHelpSlowsDownAndStopsWithNothingToSteerBy) {
+    // Taught on the loop in even light, then switched on under shadow bands and exposure drift
+    // and handed over at once: its self-assessment must say it is unsure.
+    const std::string dir = taught_storage("unsure", 25);
+    Car car("lighting", 0.5, 120, {}, dir);
+    ASSERT_EQ(car.boot.steer.state, ModelState::kLoaded);
+    int unsure_run = 0, flagged = 0, stopped = 0, cautious = 0;
+    while (car.dev->sim.now_s() < 12) {
+        const StepRecord r = car.step();
+        if (r.mode != Mode::kAutoFull) {
+            unsure_run = 0;
+            continue;
+        }
+        const learn::Params& p = brain().steer.params();
+        const bool unsure = !r.predicted || r.match < static_cast<float>(p.match_low) ||
+                            r.coherence < static_cast<float>(p.coherence_low);
+        unsure_run = unsure ? unsure_run + 1 : 0;
+        if (unsure_run >= 3) {
+            EXPECT_TRUE(r.needs_supervision) << r.stamp_ns;
+        }
+        flagged += r.needs_supervision ? 1 : 0;
+        if (!r.predicted) {
+            EXPECT_EQ(r.out_throttle, 0.f) << r.stamp_ns;
+            ++stopped;
+        } else if (r.needs_supervision) {
+            EXPECT_LE(r.out_throttle, 0.6f * r.pred_throttle + 1e-6f) << r.stamp_ns;
+            ++cautious;
+        }
+    }
+    EXPECT_GT(flagged, 10);
+    EXPECT_GT(cautious + stopped, 10);
+}
+
+TEST(DriveLoop, CanFeedbackChangesTheLinkage) {
+    Car car("loop", 20, 120);
+    car.run_until(22);
+    ASSERT_EQ(car.last.mode, Mode::kAutoFull);
+    const std::vector<float> before(brain().steer.raw().begin(), brain().steer.raw().end());
+    const std::uint64_t n0 = car.loop->counters().reinforcements;
     can::Command c;
-    c.route = can::RoutePrior::kLeft;
-    c.speed_limit_mps = 0.5;
+    c.feedback = can::Feedback::kBad;
     car.dev->can.inject(can::pack(c));
-    car.step();
-    EXPECT_EQ(car.last.route, can::RoutePrior::kLeft);
+    const StepRecord r = car.step();
+    ASSERT_TRUE(r.predicted);
+    EXPECT_EQ(car.loop->counters().reinforcements, n0 + 1);
+    int lowered = 0, raised = 0;
+    for (std::size_t i = 0; i < before.size(); ++i) {
+        lowered += brain().steer.raw()[i] < before[i] ? 1 : 0;
+        raised += brain().steer.raw()[i] > before[i] ? 1 : 0;
+    }
+    EXPECT_GT(lowered, 100);  // the punished action's elements of the active inputs
+    EXPECT_EQ(raised, 0);
+}
+
+TEST(DriveLoop, WhileTeachingTheModelIsSavedEvery30Seconds) {
+    Car car("loop", 1e9, 120);
+    std::vector<double> saved_s;
+    while (car.dev->sim.now_s() < 100)
+        if (car.step().saved) saved_s.push_back(car.dev->sim.now_s());
+    ASSERT_EQ(saved_s.size(), 3u);
+    const double frame_s = static_cast<double>(car.dev->sim.frame_period_ns()) * 1e-9;
+    for (std::size_t i = 1; i < saved_s.size(); ++i)
+        EXPECT_NEAR(saved_s[i] - saved_s[i - 1], 30.0, 1.5 * frame_s);
+    EXPECT_EQ(car.loop->counters().saves, 3u);
+}
+
+TEST(DriveLoop, SelfReinforcementLearnsOnlyFromConfidentAutonomousSteps) {
+    for (const double rate : {0.0, 0.0005}) {
+        Car car("loop", 30, 120, {}, temp_dir("self"),
+                [&](Settings& s) { s.self_reinforce_rate = rate; });
+        car.run_until(30);
+        const std::uint64_t samples0 = brain().steer.samples();
+        const std::uint64_t lessons0 = car.loop->counters().lessons;
+        int confident = 0;
+        while (car.dev->sim.now_s() < 50) {
+            const StepRecord r = car.step();
+            if (r.self_reinforced) {
+                EXPECT_EQ(r.mode, Mode::kAutoFull);
+                EXPECT_FALSE(r.lesson);
+                EXPECT_FALSE(r.needs_supervision);
+                EXPECT_GE(r.match, static_cast<float>(brain().steer.params().match_high));
+                EXPECT_GE(r.coherence, static_cast<float>(brain().steer.params().coherence_high));
+                ++confident;
+            }
+        }
+        const std::uint64_t self = car.loop->counters().self_reinforcements;
+        EXPECT_EQ(self, static_cast<std::uint64_t>(confident));
+        // Every update of the linkage is a lesson or a self-reinforcement.
+        EXPECT_EQ(brain().steer.samples() - samples0,
+                  car.loop->counters().lessons - lessons0 + self);
+        if (rate == 0.0) {
+            EXPECT_EQ(self, 0u);
+        } else {
+            EXPECT_GT(self, 100u);
+        }
+    }
 }
 
 TEST(DriveLoop, ModelIsSavedOnDisarmAndLoadedAtBoot) {
@@ -209,17 +392,6 @@ TEST(DriveLoop, CorruptModelIsKeptAsideAndTheCarStartsEmpty) {
     // And it drives on: teaching fills the empty model.
     car.run_until(3);
     EXPECT_GT(brain().steer.samples(), 0u);
-}
-
-// Teaches `seconds` on the loop, disarms over CAN (which saves) and returns the folder.
-std::string taught_storage(const std::string& tag, double seconds) {
-    const std::string dir = temp_dir(tag);
-    Car car("loop", 1e9, 120, {}, dir);
-    car.run_until(seconds);
-    EXPECT_GT(car.loop->counters().lessons, 200u);
-    car.dev->can.inject(can::pack(can::Command{can::ArmRequest::kDisarm}));
-    EXPECT_TRUE(car.step().saved);
-    return dir;
 }
 
 TEST(DriveLoop, AfterARebootItSteersByTheAssociationAlone) {

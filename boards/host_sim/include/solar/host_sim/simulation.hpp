@@ -61,6 +61,10 @@ public:
         return servo_cal_[hal::index(c)];
     }
     [[nodiscard]] hal::RcSample rc() const { return rc_; }
+    // The last pulse each servo channel received (what the car's servo and ESC act on).
+    [[nodiscard]] hal::PulseUs servo_pulse(hal::Channel c) const {
+        return servo_pulse_[hal::index(c)];
+    }
 
     // Latest rendered frame (luma or RGB per the scenario's camera).
     [[nodiscard]] const std::vector<std::uint8_t>& frame() const { return frame_; }
@@ -70,6 +74,8 @@ public:
     void set_camera_stalled(bool stalled) { camera_stalled_ = stalled; }
     // The transmitter out of range: RC samples are marked invalid (failsafe tests).
     void set_rc_lost(bool lost) { rc_lost_ = lost; }
+    // A frozen receiver: its last sample stays, still marked valid, but no new one arrives.
+    void set_rc_frozen(bool frozen) { rc_frozen_ = frozen; }
     // Simulated computing time of one loop step: the first servo write after each frame
     // comes this late (0 = instant). For loop-overrun tests.
     void set_step_cost_ns(hal::StampNs cost_ns) { step_cost_ns_ = cost_ns; }
@@ -120,6 +126,8 @@ private:
     hal::StampNs frame_stamp_ns_ = 0;
     bool camera_stalled_ = false;
     bool rc_lost_ = false;
+    bool rc_frozen_ = false;
+    std::array<hal::PulseUs, hal::kServoChannels> servo_pulse_{};
     hal::StampNs step_cost_ns_ = 0;
     std::uint64_t charged_seq_ = 0;
     std::vector<Upright> uprights_;

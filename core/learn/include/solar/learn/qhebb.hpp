@@ -123,6 +123,14 @@ public:
         return accumulate(v, u, params_.gamma);
     }
 
+    // Self-reinforcement (ALGORITHMS.md 4): the learner's own confident action a for input v
+    // strengthened like a demonstration, at its own rate (a qHebb update with γ = rate).
+    template <class In, class Out>
+    Result strengthen(const In& v, const Out& a, double rate) noexcept {
+        if (!(rate >= 0 && rate < 1)) return Result::kBadParams;
+        return accumulate(v, a, rate);
+    }
+
     // Feedback on the action a just executed for input v: positive strengthens, negative
     // weakens their association (ALGORITHMS.md 4).
     template <class In, class Out>
