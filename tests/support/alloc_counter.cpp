@@ -1,8 +1,11 @@
-// Allocation counting: replaces global operator new, and hooks malloc (glibc's __libc_malloc
-// in plain builds, the sanitizer allocator hooks under AddressSanitizer).
+// Allocation counting: replaces global operator new, and hooks the malloc family (malloc,
+// calloc, realloc, aligned_alloc, memalign, posix_memalign, valloc through glibc's __libc_*
+// in plain builds; the sanitizer allocator hooks, which see all of them, under
+// AddressSanitizer).
 #include "alloc_counter.hpp"
 
 #include <atomic>
+#include <cerrno>
 #include <cstdlib>
 #include <new>
 
@@ -68,6 +71,20 @@ void* realloc(void* p, std::size_t n) noexcept {
 void* aligned_alloc(std::size_t a, std::size_t n) noexcept {
     g_count.fetch_add(1, std::memory_order_relaxed);
     return __libc_memalign(a, n);
+}
+void* memalign(std::size_t a, std::size_t n) noexcept {
+    g_count.fetch_add(1, std::memory_order_relaxed);
+    return __libc_memalign(a, n);
+}
+int posix_memalign(void** p, std::size_t a, std::size_t n) noexcept {
+    g_count.fetch_add(1, std::memory_order_relaxed);
+    if (a < sizeof(void*) || (a & (a - 1)) != 0) return EINVAL;
+    *p = __libc_memalign(a, n);
+    return *p ? 0 : ENOMEM;
+}
+void* valloc(std::size_t n) noexcept {
+    g_count.fetch_add(1, std::memory_order_relaxed);
+    return __libc_memalign(4096, n);
 }
 }
 std::size_t solar::test::allocation_count() noexcept {

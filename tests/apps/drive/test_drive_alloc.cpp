@@ -1,40 +1,103 @@
-// Zero heap allocations across 10^4 steps of the drive loop after start-up (teaching, the
-// hand-over, autonomous driving, telemetry, CAN commands and periodic model saves included).
+// Zero heap allocations across 10^4 steps of the drive loop after start-up: teaching, the
+// hand-over, autonomous driving and the safety driver's overrides, CAN commands with every
+// route prior, speed limits and feedback, a failsafe and re-arming over CAN, telemetry, drive
+// log recording and periodic model saves; with Eigen's own malloc check switched on as well.
 #include <gtest/gtest.h>
 
+#include <malloc.h>
+#include <cstdlib>
+
 #include "alloc_counter.hpp"
+#include "drive/drive_log.hpp"
 #include "drive_fixture.hpp"
 
 namespace solar::drive::test {
 namespace {
 
 TEST(DriveLoopAlloc, NoAllocationOverTenThousandSteps) {
-    Car car("loop", 120, 500);
+    // Handed over early (20 s of teaching), so the safety driver overrides now and then.
+    Car car("loop", 20, 500);
+    const std::string dir = temp_dir("alloc");
+    log::Writer rec;
+    const auto& cam = car.dev->sim.scenario().camera;
+    ASSERT_TRUE(
+        rec.open(dir + "/drive", {cam.width, cam.height, static_cast<std::uint8_t>(cam.rgb ? 3 : 1),
+                                  car.settings.roi_top_row, car.dev->sim.frame_period_ns(),
+                                  car.settings.steer_limit_rad, car.settings.max_speed_mps}));
     car.run_until(2);  // start-up: first frames, arming
-    std::uint64_t saves_before = car.loop->counters().saves;
+    const std::uint64_t saves_before = car.loop->counters().saves;
     std::size_t allocations = 0;
-    Mode seen_auto = Mode::kDisarmed;
+    bool seen_auto = false, seen_override = false, seen_failsafe = false, rearmed = false;
     std::uint8_t counter = 0;
+    constexpr can::RoutePrior kRoutes[] = {can::RoutePrior::kLeft, can::RoutePrior::kNone,
+                                           can::RoutePrior::kRight, can::RoutePrior::kStraight};
     for (int i = 0; i < 10'000; ++i) {
         if (i % 3 == 0) {
             can::Command c;
-            c.route = can::RoutePrior::kLeft;
+            c.route = kRoutes[(i / 300) % 4];
+            c.speed_limit_mps = i % 1000 < 500 ? 0 : 1.0;
+            if (i % 90 == 0) c.feedback = i % 180 == 0 ? can::Feedback::kGood : can::Feedback::kBad;
+            if (i == 6030) c.arm = can::ArmRequest::kDisarm;  // leave the failsafe
+            if (i == 6102) c.arm = can::ArmRequest::kArm, c.mode = can::ModeRequest::kAutoFull;
             c.counter = counter++ & 15;
             car.dev->can.inject(can::pack(c));
         }
+        if (i == 6000) car.dev->sim.set_camera_stalled(true);  // a dead camera: failsafe
+        if (i == 6010) car.dev->sim.set_camera_stalled(false);
         solar::test::AllocationScope scope;
+        Eigen::internal::set_is_malloc_allowed(false);
         const StepRecord r = car.loop->step();
+        if (r.have_frame && car.loop->frame()) rec.frame(*car.loop->frame());
+        rec.step(r);
+        for (const hal::CanFrame& f : car.loop->can_received()) rec.can(f, false);
+        for (const hal::CanFrame& f : car.loop->can_sent()) rec.can(f, true);
+        Eigen::internal::set_is_malloc_allowed(true);
         allocations += scope.count();
-        if (r.mode == Mode::kAutoFull) seen_auto = r.mode;
+        seen_auto |= r.mode == Mode::kAutoFull;
+        seen_override |= r.mode == Mode::kOverride;
+        seen_failsafe |= r.mode == Mode::kFailsafe;
+        rearmed |= seen_failsafe && r.mode == Mode::kAutoFull;
     }
     EXPECT_EQ(allocations, 0u);
-    EXPECT_EQ(seen_auto, Mode::kAutoFull);  // both teaching and driving were covered
+    EXPECT_TRUE(rec.ok());
+    // Every path was covered.
+    EXPECT_TRUE(seen_auto);
+    EXPECT_TRUE(seen_override);
+    EXPECT_TRUE(seen_failsafe);
+    EXPECT_TRUE(rearmed);
     EXPECT_GT(car.loop->counters().saves, saves_before);
-    EXPECT_GT(car.loop->counters().lessons, 1000u);
-    // The counter works: a vector does allocate.
-    solar::test::AllocationScope check;
-    std::vector<int> v(10);
-    EXPECT_GE(check.count(), 1u);
+    EXPECT_GT(car.loop->counters().lessons, 500u);  // 20 s of teaching and the overrides
+    EXPECT_GT(car.loop->counters().reinforcements, 10u);
+    EXPECT_GT(rec.bytes(), 1'000'000u);
+    rec.close();
+}
+
+// Kept where the optimiser cannot prove an allocation unused and drop it.
+void* volatile g_keep = nullptr;
+
+TEST(DriveLoopAlloc, TheCounterSeesEveryKindOfAllocation) {
+    auto counted = [](auto allocate) {
+        solar::test::AllocationScope scope;
+        allocate();
+        return scope.count();
+    };
+    EXPECT_EQ(counted([] { g_keep = new std::vector<int>(10); }), 2u);  // the vector and its data
+    delete static_cast<std::vector<int>*>(g_keep);
+    EXPECT_EQ(counted([] { g_keep = std::malloc(100); }), 1u);
+    std::free(g_keep);
+    EXPECT_EQ(counted([] { g_keep = std::calloc(4, 4); }), 1u);
+    EXPECT_EQ(counted([] { g_keep = std::realloc(g_keep, 64); }), 1u);
+    std::free(g_keep);
+    EXPECT_EQ(counted([] { g_keep = std::aligned_alloc(64, 128); }), 1u);
+    std::free(g_keep);
+    EXPECT_EQ(counted([] { g_keep = memalign(64, 100); }), 1u);
+    std::free(g_keep);
+    EXPECT_EQ(counted([] {
+                  void* p = nullptr;
+                  if (posix_memalign(&p, 64, 100) == 0) g_keep = p;
+              }),
+              1u);
+    std::free(g_keep);
 }
 
 }  // namespace
