@@ -20,6 +20,10 @@ if(SOLAR_BUILD_TOOLS AND SOLAR_BOARD STREQUAL "host_sim")
     LABELS unit)
   target_compile_definitions(test_drive_log PRIVATE SOLAR_CLI="$<TARGET_FILE:solar>")
   add_dependencies(test_drive_log solar)
+  solar_add_gtest(NAME test_drive_session
+    SOURCES drive/test_session.cpp
+    LIBS solar_drive_host_sim
+    LABELS unit)
   solar_add_gtest(NAME test_drive_closed_loop
     SOURCES drive/test_closed_loop.cpp
     LIBS solar_drive_host_sim

@@ -170,7 +170,9 @@ int run_replay(const std::string& path, bool json_out, bool quiet) {
                               {"can_frames", can_frames},
                               {"bad_records", bad},
                               {"lesson_rmse", n_lesson > 0 ? std::sqrt(se_lesson / n_lesson) : 0.0},
-                              {"vs_car_rmse", n_car > 0 ? std::sqrt(se_car / n_car) : 0.0}};
+                              {"lesson_predictions", static_cast<std::uint64_t>(n_lesson)},
+                              {"vs_car_rmse", n_car > 0 ? std::sqrt(se_car / n_car) : 0.0},
+                              {"autonomous_predictions", static_cast<std::uint64_t>(n_car)}};
     if (json_out) {
         std::cout << j.dump() << "\n";
     } else {

@@ -29,7 +29,9 @@ hal::Status StorageFile::write(std::string_view name, std::span<const std::byte>
     std::array<char, 4096> tmp{}, final_path{};
     if (!path(name, ".tmp", tmp) || !path(name, "", final_path))
         return hal::Status::kInvalidArgument;
-    const int fd = ::open(tmp.data(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+    // A temporary left by a write that died (maybe read-only, or longer) is replaced, not reused.
+    ::unlink(tmp.data());
+    const int fd = ::open(tmp.data(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
     if (fd < 0) return hal::Status::kIoError;
     std::size_t done = 0;
     while (done < blob.size()) {

@@ -45,8 +45,14 @@ TEST(DriveLog, RecordedSessionReplaysToTheSameLearner) {
     EXPECT_GE(j["frames"].get<int>(), 14 * 30);
     EXPECT_GT(j["autonomous_steps"].get<int>(), 100);
     EXPECT_GT(j["can_frames"].get<int>(), 2 * 14 * 30);  // telemetry and status every step
-    EXPECT_LT(j["vs_car_rmse"].get<double>(), 1e-6);     // the same learner, bit for bit
-    EXPECT_LT(j["lesson_rmse"].get<double>(), 0.3);
+    // The same learner, bit for bit, over every autonomous step it predicted (a replay that
+    // predicts nothing reports 0 error too: the count proves it compared).
+    EXPECT_GT(j["autonomous_predictions"].get<int>(), 100);
+    EXPECT_EQ(j["vs_car_rmse"].get<double>(), 0.0);
+    // Prequential steering error on the person's lessons, 10 s of teaching: measured 0.043;
+    // ridge regression on the same features after 60 s reaches 0.051 (README).
+    EXPECT_GT(j["lesson_predictions"].get<int>(), 250);
+    EXPECT_LT(j["lesson_rmse"].get<double>(), 0.06);
 
     // Without its index the log is walked record by record, to the same result.
     std::filesystem::remove(dir + "/drive.sidx");
@@ -54,6 +60,7 @@ TEST(DriveLog, RecordedSessionReplaysToTheSameLearner) {
     ASSERT_FALSE(k.is_discarded());
     EXPECT_EQ(k["records"], j["records"]);
     EXPECT_EQ(k["vs_car_rmse"], j["vs_car_rmse"]);
+    EXPECT_EQ(k["autonomous_predictions"], j["autonomous_predictions"]);
 }
 
 TEST(DriveLog, ReplayRefusesWhatIsNotADriveLog) {

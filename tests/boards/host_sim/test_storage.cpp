@@ -77,16 +77,24 @@ TEST(StorageFile, AReaderNeverSeesAHalfWrittenBlob) {
     EXPECT_EQ(mixed.load(), 0);
 }
 
-TEST(StorageFile, ALeftoverTemporaryFromACrashDoesNotReplaceTheBlob) {
+TEST(StorageFile, TheWriteAfterACrashIsNotSpoiltByItsLeftoverTemporary) {
+    // A write that died before its rename leaves NAME.tmp behind, longer than the next blob and
+    // read-only. The next write must replace it and publish exactly the new bytes.
     TempDir dir;
     StorageFile s(dir.path.string());
     ASSERT_EQ(s.write("m", blob(8, 7)), hal::Status::kOk);
-    std::ofstream(dir.path / "m.tmp") << "half";  // a write that died before its rename
-    std::vector<std::byte> out(16);
+    {
+        std::ofstream tmp(dir.path / "m.tmp", std::ios::binary);
+        tmp << std::string(64, 'x');
+    }
+    std::filesystem::permissions(dir.path / "m.tmp", std::filesystem::perms::owner_read);
+    ASSERT_EQ(s.write("m", blob(16, 9)), hal::Status::kOk);
+    std::vector<std::byte> out(128);
     std::size_t size = 0;
     ASSERT_EQ(s.read("m", out, size), hal::Status::kOk);
-    EXPECT_EQ(size, 8u);
-    EXPECT_EQ(out[0], std::byte{7});
+    EXPECT_EQ(size, 16u);
+    for (std::size_t i = 0; i < size; ++i) EXPECT_EQ(out[i], std::byte{9}) << i;
+    EXPECT_FALSE(std::filesystem::exists(dir.path / "m.tmp"));
 }
 
 }  // namespace

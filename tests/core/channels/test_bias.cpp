@@ -30,15 +30,18 @@ TEST(Bias, PopulationVectorOnCos2IsBiased) {
     EXPECT_LT(b, 0.06);
 }
 
-TEST(Bias, NaiveBSplineReadoutIsBiasedAndThePrefilteredOneHasAtMostATenth) {
+TEST(Bias, NaiveBSplineReadoutIsBiasedAndThePrefilteredOneIsExact) {
     const double naive = worst_bias<BSpline2Basis>(Readout::kBSplinePeak);
     const double prefiltered = worst_bias<BSpline2Basis>(Readout::kBSplinePrefilterMoment);
-    EXPECT_GT(naive, 0.1);  // pulled towards channel centres by ~0.15 spacings
-    EXPECT_LE(prefiltered, naive / 10.0);
+    EXPECT_GT(naive, 0.1);  // pulled towards channel centres by ~0.15 spacings (README 0.15)
+    EXPECT_LT(naive, 0.2);
+    EXPECT_LE(prefiltered, 1e-12);  // README: 1.4e-15, rounding only
 }
 
-TEST(Bias, GaussianLocalDecodingIsBiased) {
-    EXPECT_GT(worst_bias<GaussianBasis>(Readout::kLocal), 1e-3);
+TEST(Bias, GaussianLocalDecodingIsBiasedByAboutTwoHundredthsOfASpacing) {
+    const double b = worst_bias<GaussianBasis>(Readout::kLocal);
+    EXPECT_GT(b, 0.015);  // README: 2.1e-2
+    EXPECT_LT(b, 0.025);
 }
 
 TEST(Prefilter, UndoesTheSampledBSplineSmoothing) {

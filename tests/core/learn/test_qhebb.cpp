@@ -389,3 +389,63 @@ TEST(QHebbParams, ARenormalisationThresholdThatWouldOverflowTheScalarIsRefused) 
 
 }  // namespace
 }  // namespace solar::learn::test
+
+namespace solar::learn::test {
+namespace {
+
+TEST(QHebbSelfAssessment, MatchIsTheCosineOfTheInputWithTheExpectedInputFromTheLinkage) {
+    auto learner = train_fork(2000, 8);
+    for (const auto& [x, y] : {std::pair{0.3, -0.5}, {0.7, 0.5}, {0.5, 0.1}, {0.9, -0.9}}) {
+        const In v = features({x, x, x, x});
+        const Out a = output_from<double, kK>(kOutEnc.encode(y));
+        // v̂ = Σ_k a_k C(k, :) / ‖C(k, :)‖, written out from the linkage.
+        Eigen::VectorXd vhat = Eigen::VectorXd::Zero(kM);
+        for (int o = 0; o < a.count; ++o) {
+            const int k = a.index[static_cast<std::size_t>(o)];
+            Eigen::VectorXd row(kM);
+            for (int j = 0; j < kM; ++j) row(j) = learner->linkage(k, j);
+            if (row.norm() > 0) vhat += a.value[static_cast<std::size_t>(o)] * row / row.norm();
+        }
+        const Eigen::VectorXd dense_v = DenseQHebb::dense(as_pairs(v), kM);
+        const double cosine =
+            std::clamp(vhat.dot(dense_v) / (vhat.norm() * dense_v.norm()), 0.0, 1.0);
+        EXPECT_NEAR(learner->match(v, a), cosine, 1e-9) << x << " " << y;
+    }
+}
+
+TEST(QHebbPrior, StayingNearThePreviousCommandPicksTheBranchTheCarIsOn) {
+    const auto learner = train_fork(3000, 9);
+    ch::Dense<double, kK> u;
+    ASSERT_TRUE(learner->predict(features({0.5, 0.5, 0.5, 0.5}), u));
+    const auto& layout = kOutEnc.layout();
+    ASSERT_EQ(select_mode<3>(layout, u).modes.count, 2);
+    for (const double previous : {-0.4, 0.35}) {
+        const auto prior = prior_previous(layout, previous, 0.3);
+        const auto sel = select_mode<3>(layout, u, &prior);
+        ASSERT_TRUE(sel.ok());
+        EXPECT_NEAR(sel.mode().value, previous < 0 ? -0.5 : 0.5, 0.05) << previous;
+    }
+}
+
+TEST(QHebbPrior, InTwoDimensionsThePriorPicksTheJointModeItFavours) {
+    // Two joint answers (an arm's elbow up and elbow down), the weaker one favoured by a prior.
+    const ch::Encoder<ch::Cos2Basis, ch::LinearLayout<double, 9>> e({-1.0, 1.0});
+    const auto& l = e.layout();
+    const ch::Dense<double, 81> u = ch::to_dense(ch::joint(e.encode(-0.5), e.encode(0.6))) +
+                                    0.6 * ch::to_dense(ch::joint(e.encode(0.4), e.encode(-0.5)));
+    const auto plain = select_mode_2d<3>(l, l, u);
+    ASSERT_EQ(plain.modes.count, 2);
+    EXPECT_NEAR(plain.mode().value1, -0.5, 1e-9);
+    EXPECT_NEAR(plain.mode().value2, 0.6, 1e-9);
+    ch::Dense<double, 81> prior;
+    const auto p1 = prior_towards(l, 0.5, 0.3), p2 = prior_towards(l, -0.5, 0.3);
+    for (int j = 0; j < 9; ++j)
+        for (int i = 0; i < 9; ++i) prior(i + 9 * j) = p1(i) * p2(j);
+    const auto chosen = select_mode_2d<3>(l, l, u, &prior);
+    ASSERT_TRUE(chosen.ok());
+    EXPECT_NEAR(chosen.mode().value1, 0.4, 1e-9);  // the data's own value, not the prior's
+    EXPECT_NEAR(chosen.mode().value2, -0.5, 1e-9);
+}
+
+}  // namespace
+}  // namespace solar::learn::test
