@@ -118,6 +118,7 @@ SessionResult run_session(const SessionOptions& o, Brain& brain, const StepHook&
     hs::Metrics at_hand_over;
     double sum_offset = 0, n_offset = 0, in_band = 0, n_follow = 0, flagged = 0, n_auto = 0;
     std::vector<float> matches, coherences;
+    std::vector<bool> near_obstacle(sim.scenario().obstacles.size(), false);
     std::uint8_t nav_counter = 0;
     std::uint64_t step = 0;
     if (o.trace) res.trace.reserve(static_cast<std::size_t>((o.teach_s + auto_budget_s) * 31));
@@ -162,10 +163,19 @@ SessionResult run_session(const SessionOptions& o, Brain& brain, const StepHook&
                 const hs::RoadPoint p = sim.scenario().roads.nearest(pose.x_m, pose.y_m);
                 if (p.road >= 0) sum_offset += std::abs(p.offset_m), n_offset += 1;
             }
-            if (const auto who = sim.person()) {
+            const bool car_drives = r.mode == Mode::kAutoFull || r.mode == Mode::kAutoSteer;
+            if (const auto who = sim.person(); who && car_drives) {
                 const double d = std::hypot((*who)[0] - pose.x_m, (*who)[1] - pose.y_m);
                 in_band += std::abs(d - follow_m) <= band_m ? 1 : 0;
                 n_follow += 1;
+            }
+            const auto& obstacles = sim.scenario().obstacles;
+            for (std::size_t i = 0; i < obstacles.size(); ++i) {
+                if (obstacles[i].appear_s > t) continue;
+                const double d =
+                    std::hypot(obstacles[i].x_m - pose.x_m, obstacles[i].y_m - pose.y_m);
+                if (d < 1.0) near_obstacle[i] = true;
+                if (near_obstacle[i] && d > 2.0) near_obstacle[i] = false, ++res.obstacle_passages;
             }
             const double in_auto_s = t - t_hand_over;
             if (by_laps ? (sim.laps() - at_hand_over.laps >= o.laps || in_auto_s >= auto_budget_s)

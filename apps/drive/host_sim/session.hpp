@@ -63,7 +63,10 @@ struct SessionResult {
     int laps = 0;
     int fork_passages = 0, fork_correct = 0;  // correct: as the navigator's plan says
     bool follows = false;                     // a person-following scenario
+    // Share of the steps the car itself drove (auto, not the safety driver's override) at the
+    // set distance from the person, within the band.
     double follow_in_band_pct = 0;
+    int obstacle_passages = 0;        // obstacles the car came within 1 m of and left behind
     double supervision_flag_pct = 0;  // share of autonomous steps with needs-supervision
     // Percentiles (10, 50, 90) of the self-assessment match and of the chosen mode's coherence
     // over the autonomous steps with a prediction.

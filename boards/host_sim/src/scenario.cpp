@@ -300,7 +300,13 @@ Scenario parse(const json& j, const std::string& base_dir) {
         for (std::size_t i = 0; i < j.at("events").size(); ++i) {
             const json& e = j.at("events")[i];
             Event ev;
-            ev.at_s = e.at("at_s").get<double>();
+            const std::string where = "events[" + std::to_string(i) + "]";
+            if (e.contains("after_hand_over_s") == e.contains("at_s"))
+                fail(where, "needs exactly one of at_s and after_hand_over_s");
+            ev.after_hand_over = e.contains("after_hand_over_s");
+            ev.at_s = e.at(ev.after_hand_over ? "after_hand_over_s" : "at_s").get<double>();
+            if (ev.after_hand_over && e.contains("obstacle"))
+                fail(where, "obstacles appear at at_s only");
             if (e.contains("lighting_gain")) ev.lighting_gain = e.at("lighting_gain").get<double>();
             if (e.contains("obstacle")) {
                 Obstacle o =

@@ -1,4 +1,7 @@
-// Closed loop on host_sim (label sim): teach for 60 s, then laps with the person watching.
+// Closed loop on host_sim (label sim): teach for 60 s, then laps with the person watching as
+// safety driver. Figures count the car's own driving (autonomous time, the safety driver's
+// steps excluded where it matters), interventions are bounded, and every claim holds on three
+// world seeds: the scenario's own and seeds 1 and 2.
 #include <gtest/gtest.h>
 
 #include "drive_fixture.hpp"
@@ -6,13 +9,22 @@
 namespace solar::drive::test {
 namespace {
 
+const std::vector<std::optional<unsigned long long>> kSeeds{std::nullopt, 1, 2};
+
+std::string seed_name(const std::optional<unsigned long long>& s) {
+    return s ? "seed " + std::to_string(*s) : "shipped seed";
+}
+
 // 60 s of teaching on a bundled scenario, then `laps` laps (or `auto_s` seconds) on its own;
 // `route`: the navigator's plan (empty: the taught one).
-dh::SessionResult drive(const std::string& scenario, int laps, double auto_s = 0,
-                        std::vector<std::string> route = {}) {
+dh::SessionResult drive(const std::string& scenario, std::optional<unsigned long long> seed,
+                        int laps, double auto_s = 0, std::vector<std::string> route = {},
+                        bool route_priors = true) {
     dh::SessionOptions o;
     o.route = std::move(route);
+    o.route_priors = route_priors;
     o.scenario = scenario;
+    o.seed = seed;
     o.teach_s = 60;
     o.laps = laps;
     o.auto_s = auto_s;
@@ -22,62 +34,92 @@ dh::SessionResult drive(const std::string& scenario, int laps, double auto_s = 0
 }
 
 TEST(ClosedLoop, LoopTenLapsAfterSixtySecondsOfTeaching) {
-    const dh::SessionResult r = drive("loop", 10);
-    ASSERT_TRUE(r.error.empty()) << r.error;
-    EXPECT_GE(r.laps, 10);
-    EXPECT_GE(r.autonomy_pct, 99.0);
-    EXPECT_LE(r.mean_abs_offset_m, 0.15 * r.road_width_m);
-    EXPECT_EQ(r.offroad_s, 0.0);
-    EXPECT_GT(r.lessons, 1000u);
-    EXPECT_LT(r.supervision_flag_pct, 5.0);  // on a road it knows, it does not ask for help
+    for (const auto& seed : kSeeds) {
+        const dh::SessionResult r = drive("loop", seed, 10);
+        ASSERT_TRUE(r.error.empty()) << r.error;
+        EXPECT_GE(r.laps, 10) << seed_name(seed);
+        EXPECT_GE(r.autonomy_pct, 99.0) << seed_name(seed);
+        EXPECT_LE(r.mean_abs_offset_m, 0.15 * r.road_width_m) << seed_name(seed);
+        EXPECT_EQ(r.offroad_s, 0.0) << seed_name(seed);
+        EXPECT_GT(r.lessons, 1000u) << seed_name(seed);
+        EXPECT_LT(r.supervision_flag_pct, 5.0) << seed_name(seed);  // it knows this road
+    }
 }
 
-TEST(ClosedLoop, LightingChangesAndShadowsKeepAutonomyAboveNinetyFivePercent) {
-    const dh::SessionResult r = drive("lighting", 10);
-    ASSERT_TRUE(r.error.empty()) << r.error;
-    EXPECT_GE(r.laps, 10);
-    EXPECT_GE(r.autonomy_pct, 95.0);
-    EXPECT_EQ(r.offroad_s, 0.0);
+TEST(ClosedLoop, SuddenDimmingWhileItDrivesKeepsAutonomyAboveNinetyFivePercent) {
+    // The scenario dims to 0.55 and 0.45 and brightens to 1.35 at 20, 60, 100, 150 and 200 s
+    // after the hand-over, on top of exposure drift and shadow bands.
+    for (const auto& seed : kSeeds) {
+        const dh::SessionResult r = drive("lighting", seed, 10);
+        ASSERT_TRUE(r.error.empty()) << r.error;
+        EXPECT_GE(r.laps, 10) << seed_name(seed);
+        EXPECT_GT(r.auto_s, 210.0) << seed_name(seed);  // every event fell in autonomous time
+        EXPECT_GE(r.autonomy_pct, 95.0) << seed_name(seed);
+        EXPECT_EQ(r.offroad_s, 0.0) << seed_name(seed);
+    }
 }
 
 TEST(ClosedLoop, AtTheForkTheRoutePriorPicksTheBranch) {
     // The plan (left, right, left, left, right) was shown once each way while teaching.
-    const dh::SessionResult r = drive("fork", 10);
-    ASSERT_TRUE(r.error.empty()) << r.error;
-    EXPECT_GE(r.fork_passages, 9);
-    EXPECT_EQ(r.fork_correct, r.fork_passages);  // >= 99 % of passages
-    EXPECT_EQ(r.offroad_s, 0.0);                 // never between the branches
-    EXPECT_EQ(r.interventions, 0);
+    for (const auto& seed : kSeeds) {
+        const dh::SessionResult r = drive("fork", seed, 10);
+        ASSERT_TRUE(r.error.empty()) << r.error;
+        EXPECT_GE(r.fork_passages, 9) << seed_name(seed);
+        EXPECT_EQ(r.interventions, 0) << seed_name(seed);  // every passage was the car's own
+        EXPECT_EQ(r.fork_correct, r.fork_passages) << seed_name(seed);
+        EXPECT_EQ(r.offroad_s, 0.0) << seed_name(seed);  // never between the branches
+    }
 }
 
 TEST(ClosedLoop, TheNavigatorsPlanNotTheTaughtOneDecidesTheBranch) {
     // Taught with the mixed plan, then told "left" at every fork, and in another run "right":
-    // every passage takes the branch it was told.
-    for (const std::string branch : {"left", "right"}) {
-        const dh::SessionResult r = drive("fork", 10, 0, {branch});
+    // every passage takes the branch it was told, with no rescue by the person (whose own plan
+    // could otherwise count as the car's).
+    for (const auto& seed : kSeeds)
+        for (const std::string branch : {"left", "right"}) {
+            const dh::SessionResult r = drive("fork", seed, 10, 0, {branch});
+            ASSERT_TRUE(r.error.empty()) << r.error;
+            EXPECT_GE(r.fork_passages, 9) << branch << ", " << seed_name(seed);
+            EXPECT_EQ(r.interventions, 0) << branch << ", " << seed_name(seed);
+            EXPECT_EQ(r.fork_correct, r.fork_passages) << branch << ", " << seed_name(seed);
+            EXPECT_EQ(r.offroad_s, 0.0) << branch << ", " << seed_name(seed);
+        }
+}
+
+TEST(ClosedLoop, WithoutRoutePriorsTheCarTakesABranchButNeverGoesBetweenThem) {
+    for (const auto& seed : kSeeds) {
+        const dh::SessionResult r = drive("fork", seed, 10, 0, {}, false);
         ASSERT_TRUE(r.error.empty()) << r.error;
-        EXPECT_GE(r.fork_passages, 9) << branch;
-        EXPECT_EQ(r.fork_correct, r.fork_passages) << branch;
-        EXPECT_EQ(r.offroad_s, 0.0) << branch;
+        EXPECT_GE(r.fork_passages, 9) << seed_name(seed);
+        EXPECT_EQ(r.offroad_s, 0.0) << seed_name(seed);
+        EXPECT_EQ(r.collisions, 0) << seed_name(seed);
     }
 }
 
-TEST(ClosedLoop, ObstaclesAreNeverHitInFortyPassages) {
-    // Four obstacles a lap: 10 laps are 40 passages (the acceptance asks for 20). The person
-    // watching takes over when the car heads for one; none may be touched, by either driver.
-    const dh::SessionResult r = drive("obstacle", 10);
-    ASSERT_TRUE(r.error.empty()) << r.error;
-    EXPECT_GE(r.laps, 10);
-    EXPECT_EQ(r.collisions, 0);
-    EXPECT_EQ(r.offroad_s, 0.0);
+TEST(ClosedLoop, ObstaclesAreNeverHitAndTheCarPassesMostOnItsOwn) {
+    // Four obstacles a lap. The person watching takes over when the car heads for one; none
+    // may be touched, by either driver. Today the person still steps in 13-18 times in 10 laps
+    // (autonomy 76-83 %; issue [6] is to raise it): bounded here so it cannot get worse.
+    for (const auto& seed : kSeeds) {
+        const dh::SessionResult r = drive("obstacle", seed, 10);
+        ASSERT_TRUE(r.error.empty()) << r.error;
+        EXPECT_GE(r.obstacle_passages, 36) << seed_name(seed);
+        EXPECT_EQ(r.collisions, 0) << seed_name(seed);
+        EXPECT_EQ(r.offroad_s, 0.0) << seed_name(seed);
+        EXPECT_LE(r.interventions, 20) << seed_name(seed);
+        EXPECT_GE(r.autonomy_pct, 75.0) << seed_name(seed);
+    }
 }
 
-TEST(ClosedLoop, PersonFollowingStaysInTheDistanceBand) {
-    const dh::SessionResult r = drive("person", 0, 180);
-    ASSERT_TRUE(r.error.empty()) << r.error;
-    EXPECT_TRUE(r.follows);
-    EXPECT_GE(r.auto_s, 179.0);
-    EXPECT_GE(r.follow_in_band_pct, 90.0);
+TEST(ClosedLoop, PersonFollowingStaysInTheDistanceBandOnItsOwn) {
+    for (const auto& seed : kSeeds) {
+        const dh::SessionResult r = drive("person", seed, 0, 180);
+        ASSERT_TRUE(r.error.empty()) << r.error;
+        EXPECT_GE(r.auto_s, 179.0) << seed_name(seed);
+        EXPECT_GE(r.follow_in_band_pct, 90.0) << seed_name(seed);  // the car's own steps only
+        EXPECT_LE(r.interventions, 2) << seed_name(seed);
+        EXPECT_EQ(r.collisions, 0) << seed_name(seed);
+    }
 }
 
 }  // namespace

@@ -101,7 +101,8 @@ struct TeacherSpec {
 };
 
 struct Event {
-    double at_s = 0;
+    double at_s = 0;               // simulated time, or seconds after the hand-over (below)
+    bool after_hand_over = false;  // "after_hand_over_s": while the car drives itself
     std::optional<double> lighting_gain;
     std::optional<Obstacle> obstacle;  // appears at at_s
 };
