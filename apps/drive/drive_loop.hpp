@@ -368,10 +368,11 @@ private:
         dirty_ = true;
     }
 
-    // The car's own steering as a lesson, where the self-assessment is sure of it.
+    // The car's own steering as a lesson, where the self-assessment is sure of it: the action
+    // just executed (what the servo got), as CAN feedback reinforces.
     void self_reinforce(StepRecord& r) noexcept {
         const auto act = learn::output_from<config::Scalar, config::kSteerChannels>(
-            steer_enc_.encode(r.pred_steer));
+            steer_enc_.encode(r.out_steer));
         const auto as = b_.steer.assess(b_.features.input, act, r.coherence);
         if (!as.may_self_reinforce) return;
         if (b_.steer.strengthen(b_.features.input, act, s_.self_reinforce_rate) !=

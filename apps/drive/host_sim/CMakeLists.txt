@@ -1,6 +1,9 @@
 # apps/drive/host_sim: the road follower's session runner and main on the simulated car.
 add_library(solar_drive_host_sim STATIC session.cpp)
 target_include_directories(solar_drive_host_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+# Eigen's run-time malloc check (Eigen::internal::set_is_malloc_allowed), for the no-allocation
+# test; defined for every user of the loop so that all compile the same inline Eigen code.
+target_compile_definitions(solar_drive_host_sim PUBLIC EIGEN_RUNTIME_NO_MALLOC)
 target_link_libraries(solar_drive_host_sim PUBLIC solar::drive solar::host_sim opencv_core
                       PRIVATE opencv_imgproc solar::warnings)
 

@@ -91,7 +91,10 @@ json to_json(const dh::SessionResult& r, const Thresholds& t) {
         j["fork_correct"] = r.fork_correct;
     }
     if (r.follows) j["follow_in_band_pct"] = r.follow_in_band_pct;
-    if (r.obstacle_passages > 0) j["obstacle_passages"] = r.obstacle_passages;
+    if (r.obstacle_passages > 0) {
+        j["obstacle_passages"] = r.obstacle_passages;
+        j["obstacle_own_passages"] = r.obstacle_own_passages;
+    }
     json c = json::object();
     for (const auto& [what, ok] : checks(r, t)) c[what] = ok;
     j["thresholds_met"] = c;

@@ -119,6 +119,7 @@ SessionResult run_session(const SessionOptions& o, Brain& brain, const StepHook&
     double sum_offset = 0, n_offset = 0, in_band = 0, n_follow = 0, flagged = 0, n_auto = 0;
     std::vector<float> matches, coherences;
     std::vector<bool> near_obstacle(sim.scenario().obstacles.size(), false);
+    std::vector<bool> own_pass(sim.scenario().obstacles.size(), false);
     std::uint8_t nav_counter = 0;
     std::uint64_t step = 0;
     if (o.trace) res.trace.reserve(static_cast<std::size_t>((o.teach_s + auto_budget_s) * 31));
@@ -174,8 +175,14 @@ SessionResult run_session(const SessionOptions& o, Brain& brain, const StepHook&
                 if (obstacles[i].appear_s > t) continue;
                 const double d =
                     std::hypot(obstacles[i].x_m - pose.x_m, obstacles[i].y_m - pose.y_m);
-                if (d < 1.0) near_obstacle[i] = true;
-                if (near_obstacle[i] && d > 2.0) near_obstacle[i] = false, ++res.obstacle_passages;
+                // A passage is the car's own if nobody else drove while it was near.
+                if (d < 1.0 && !near_obstacle[i]) near_obstacle[i] = true, own_pass[i] = true;
+                if (near_obstacle[i] && !car_drives) own_pass[i] = false;
+                if (near_obstacle[i] && d > 2.0) {
+                    near_obstacle[i] = false;
+                    ++res.obstacle_passages;
+                    res.obstacle_own_passages += own_pass[i] ? 1 : 0;
+                }
             }
             const double in_auto_s = t - t_hand_over;
             if (by_laps ? (sim.laps() - at_hand_over.laps >= o.laps || in_auto_s >= auto_budget_s)

@@ -67,6 +67,7 @@ struct SessionResult {
     // set distance from the person, within the band.
     double follow_in_band_pct = 0;
     int obstacle_passages = 0;        // obstacles the car came within 1 m of and left behind
+    int obstacle_own_passages = 0;    // ... with nobody but the car driving while it was near
     double supervision_flag_pct = 0;  // share of autonomous steps with needs-supervision
     // Percentiles (10, 50, 90) of the self-assessment match and of the chosen mode's coherence
     // over the autonomous steps with a prediction.

@@ -94,11 +94,16 @@ void Simulation::render_view(std::uint8_t* out, bool rgb) const {
 
 void Simulation::on_frame() {
     const double t = now_s();
+    // The latest lighting event that has happened wins, whatever its order in the file.
+    double latest_s = -1;
     for (const Event& e : sc_.events) {
         const double hand_over_s = sc_.teacher.hand_over_s;
         if (e.after_hand_over && hand_over_s < 0) continue;  // never handed over: never happens
         const double at_s = e.at_s + (e.after_hand_over ? hand_over_s : 0.0);
-        if (e.lighting_gain && t >= at_s) lighting_gain_ = *e.lighting_gain;
+        if (e.lighting_gain && t >= at_s && at_s >= latest_s) {
+            lighting_gain_ = *e.lighting_gain;
+            latest_s = at_s;
+        }
     }
 
     uprights_.clear();

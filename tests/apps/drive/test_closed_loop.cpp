@@ -93,6 +93,7 @@ TEST(ClosedLoop, WithoutRoutePriorsTheCarTakesABranchButNeverGoesBetweenThem) {
         EXPECT_GE(r.fork_passages, 9) << seed_name(seed);
         EXPECT_EQ(r.offroad_s, 0.0) << seed_name(seed);
         EXPECT_EQ(r.collisions, 0) << seed_name(seed);
+        EXPECT_LE(r.interventions, 2) << seed_name(seed);  // 0-2 measured on six seeds
     }
 }
 
@@ -104,6 +105,7 @@ TEST(ClosedLoop, ObstaclesAreNeverHitAndTheCarPassesMostOnItsOwn) {
         const dh::SessionResult r = drive("obstacle", seed, 10);
         ASSERT_TRUE(r.error.empty()) << r.error;
         EXPECT_GE(r.obstacle_passages, 36) << seed_name(seed);
+        EXPECT_GE(r.obstacle_own_passages, 20) << seed_name(seed);  // most without the person
         EXPECT_EQ(r.collisions, 0) << seed_name(seed);
         EXPECT_EQ(r.offroad_s, 0.0) << seed_name(seed);
         EXPECT_LE(r.interventions, 20) << seed_name(seed);

@@ -222,18 +222,24 @@ TEST(DriveLoop, ARoutePriorLeansTheSteeringAndTheSpeedLimitCapsTheThrottle) {
 }
 
 TEST(DriveLoop, OutputsAreRateLimitedAndAThrottleDropIsImmediate) {
-    Car car("loop", 20, 120);
+    // The default: lock to lock (2 units) in 1/3 s, throttle rising at most 2 per second. The
+    // person's smooth driving never reaches 6 per second, so the steering limit is checked at a
+    // rate it does reach (0.5 per second: lock to lock in 4 s).
+    EXPECT_EQ(Settings{}.steer_rate_per_s, 6.0);
+    EXPECT_EQ(Settings{}.throttle_rise_per_s, 2.0);
+    constexpr double kSteerRate = 0.5;
+    Car car("loop", 20, 120, {}, temp_dir("rate"),
+            [](Settings& s) { s.steer_rate_per_s = kSteerRate; });
     StepRecord prev = car.step();
     int steer_limited = 0, throttle_limited = 0;
     while (car.dev->sim.now_s() < 40) {
         const StepRecord r = car.step();
         const double dt_s = static_cast<double>(r.stamp_ns - prev.stamp_ns) * 1e-9;
-        // Lock to lock (2 units) in 1/3 s: 6 per second; throttle rises at most 2 per second.
         const double ds = std::abs(static_cast<double>(r.out_steer - prev.out_steer));
         const double dt = static_cast<double>(r.out_throttle - prev.out_throttle);
-        EXPECT_LE(ds, 6.0 * dt_s + 1e-5) << r.stamp_ns;
+        EXPECT_LE(ds, kSteerRate * dt_s + 1e-5) << r.stamp_ns;
         EXPECT_LE(dt, 2.0 * dt_s + 1e-5) << r.stamp_ns;
-        steer_limited += std::abs(ds - 6.0 * dt_s) < 1e-5 ? 1 : 0;
+        steer_limited += std::abs(ds - kSteerRate * dt_s) < 1e-5 ? 1 : 0;
         throttle_limited += std::abs(dt - 2.0 * dt_s) < 1e-5 ? 1 : 0;
         prev = r;
     }
@@ -253,7 +259,7 @@ TEST(DriveLoop, OutputsAreRateLimitedAndAThrottleDropIsImmediate) {
     const StepRecord off = car.step();
     EXPECT_EQ(off.out_steer, 0.f);
     EXPECT_EQ(off.out_throttle, 0.f);
-    (void)steer_limited;
+    EXPECT_GT(steer_limited, 0);  // the steering was held back at least once
 }
 
 TEST(DriveLoop, AnUnsureCarAsksForHelpSlowsDownAndStopsWithNothingToSteerBy) {
@@ -264,6 +270,9 @@ TEST(DriveLoop, AnUnsureCarAsksForHelpSlowsDownAndStopsWithNothingToSteerBy) {
     ASSERT_EQ(car.boot.steer.state, ModelState::kLoaded);
     int unsure_run = 0, flagged = 0, stopped = 0, cautious = 0;
     while (car.dev->sim.now_s() < 12) {
+        // Two frames lost now and then (fewer than the failsafe's 4): nothing to steer by.
+        const double t = car.dev->sim.now_s();
+        car.dev->sim.set_camera_stalled(t > 5 && std::fmod(t, 2.0) < 0.05);
         const StepRecord r = car.step();
         if (r.mode != Mode::kAutoFull) {
             unsure_run = 0;
@@ -281,12 +290,14 @@ TEST(DriveLoop, AnUnsureCarAsksForHelpSlowsDownAndStopsWithNothingToSteerBy) {
             EXPECT_EQ(r.out_throttle, 0.f) << r.stamp_ns;
             ++stopped;
         } else if (r.needs_supervision) {
-            EXPECT_LE(r.out_throttle, 0.6f * r.pred_throttle + 1e-6f) << r.stamp_ns;
+            const auto cautious_factor = static_cast<float>(car.settings.cautious_throttle);
+            EXPECT_LE(r.out_throttle, cautious_factor * r.pred_throttle + 1e-6f) << r.stamp_ns;
             ++cautious;
         }
     }
     EXPECT_GT(flagged, 10);
-    EXPECT_GT(cautious + stopped, 10);
+    EXPECT_GT(cautious, 10);
+    EXPECT_GT(stopped, 0);
 }
 
 TEST(DriveLoop, CanFeedbackChangesTheLinkage) {

@@ -77,18 +77,21 @@ TEST(StorageFile, AReaderNeverSeesAHalfWrittenBlob) {
     EXPECT_EQ(mixed.load(), 0);
 }
 
-TEST(StorageFile, TheWriteAfterACrashIsNotSpoiltByItsLeftoverTemporary) {
-    // A write that died before its rename leaves NAME.tmp behind, longer than the next blob and
-    // read-only. The next write must replace it and publish exactly the new bytes.
+TEST(StorageFile, TheWriteAfterACrashIsNotSpoiltByWhatLiesAtItsTemporaryName) {
+    // Whatever is left at NAME.tmp (a write that died before its rename; here a link to another
+    // file, which writing through would clobber and publish as a link) is replaced, not written
+    // through: the next write publishes exactly the new bytes as a file and touches nothing else.
     TempDir dir;
     StorageFile s(dir.path.string());
     ASSERT_EQ(s.write("m", blob(8, 7)), hal::Status::kOk);
     {
-        std::ofstream tmp(dir.path / "m.tmp", std::ios::binary);
-        tmp << std::string(64, 'x');
+        std::ofstream other(dir.path / "other", std::ios::binary);
+        other << std::string(64, 'x');
     }
-    std::filesystem::permissions(dir.path / "m.tmp", std::filesystem::perms::owner_read);
+    std::filesystem::create_symlink(dir.path / "other", dir.path / "m.tmp");
     ASSERT_EQ(s.write("m", blob(16, 9)), hal::Status::kOk);
+    EXPECT_FALSE(std::filesystem::is_symlink(dir.path / "m"));
+    EXPECT_EQ(std::filesystem::file_size(dir.path / "other"), 64u);
     std::vector<std::byte> out(128);
     std::size_t size = 0;
     ASSERT_EQ(s.read("m", out, size), hal::Status::kOk);

@@ -119,25 +119,25 @@ TEST(ModelIo, NumbersThatCannotBeAModelAreRefused) {
     struct Case {
         const char* what;
         std::vector<std::byte> file;
+        LoadError expected;
     };
+    constexpr LoadError kParams = LoadError::kBadParams, kValues = LoadError::kBadValues;
     const Case cases[] = {
-        {"scale inf", patched(good, 120, inf)},
-        {"scale 0", patched(good, 120, 0.0)},
-        {"scale above 1", patched(good, 120, 2.0)},
-        {"q out of range", patched(good, 16, 100.0)},
-        {"gamma NaN", patched(good, 24, std::nan(""))},
-        {"renormalise_below overflows float", patched(good, 64, 1e-40)},
-        {"weighting 7", patched(good, 104, std::uint8_t{7})},
-        {"D NaN", patched(good, kModelHeaderBytes + 4 * 17, nan)},
-        {"D inf", patched(good, kModelHeaderBytes, std::numeric_limits<float>::infinity())},
-        {"D negative", patched(good, kModelHeaderBytes + 4 * 3, -1.f)},
+        {"scale inf", patched(good, 120, inf), kValues},
+        {"scale 0", patched(good, 120, 0.0), kValues},
+        {"scale above 1", patched(good, 120, 2.0), kValues},
+        {"q out of range", patched(good, 16, 100.0), kParams},
+        {"gamma NaN", patched(good, 24, std::nan("")), kParams},
+        {"renormalise_below overflows float", patched(good, 64, 1e-40), kParams},
+        {"weighting 7", patched(good, 104, std::uint8_t{7}), kParams},
+        {"D NaN", patched(good, kModelHeaderBytes + 4 * 17, nan), kValues},
+        {"D inf", patched(good, kModelHeaderBytes, std::numeric_limits<float>::infinity()),
+         kValues},
+        {"D negative", patched(good, kModelHeaderBytes + 4 * 3, -1.f), kValues},
     };
     for (const Case& c : cases) {
-        const LoadError e = load_model(*target, c.file, *scratch);
-        EXPECT_NE(e, LoadError::kOk) << c.what;
-        EXPECT_TRUE(e == LoadError::kBadParams || e == LoadError::kBadValues)
-            << c.what << ": " << to_string(e);
-        EXPECT_NE(inspect_model(c.file).status, LoadError::kOk) << c.what;
+        EXPECT_EQ(load_model(*target, c.file, *scratch), c.expected) << c.what;
+        EXPECT_EQ(inspect_model(c.file).status, c.expected) << c.what;
     }
     EXPECT_EQ(bytes_of(*target), before);  // untouched by every refusal
     EXPECT_EQ(load_model(*target, good, *scratch), LoadError::kOk);

@@ -1,5 +1,5 @@
-// LocalRegression: each channel's RLS equals closed-form weighted least squares (with forgetting);
-// a channel that knows little defers to the association's own value.
+// LocalRegression: each channel's RLS equals closed-form weighted least squares; a channel that
+// knows little defers to the association's own value; drift follows a change without wind-up.
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
@@ -20,7 +20,7 @@ std::unique_ptr<Reg> regression(double drift, double prior_variance) {
 }
 
 TEST(LocalRegression, EachChannelIsWeightedLeastSquares) {
-    const double lambda = 1.0, prior = 4;
+    const double prior = 4;
     auto reg = regression(0.0, prior);
     std::mt19937_64 rng(11);
     std::normal_distribution<double> g(0.0, 1.0);
@@ -47,15 +47,14 @@ TEST(LocalRegression, EachChannelIsWeightedLeastSquares) {
         // Only samples with a weight above 1e-6 train a channel (as the learner does).
         Eigen::Matrix4d a = Eigen::Matrix4d::Zero();
         Eigen::Vector4d b = Eigen::Vector4d::Zero();
-        double decay = 1, weight = 0;
+        double weight = 0;
         for (auto it = s.rbegin(); it != s.rend(); ++it) {
             if (!(it->a > 1e-6)) continue;
-            a += decay * it->a * it->z * it->z.transpose();
-            b += decay * it->a * it->z * it->y;
-            weight += decay * it->a;
-            decay *= lambda;
+            a += it->a * it->z * it->z.transpose();
+            b += it->a * it->z * it->y;
+            weight += it->a;
         }
-        a += decay / prior * Eigen::Matrix4d::Identity();  // the prior, forgotten like the rest
+        a += 1 / prior * Eigen::Matrix4d::Identity();  // the prior P = prior * I
         const Eigen::Vector4d theta = a.ldlt().solve(b);
         EXPECT_NEAR(reg->channel_value(k, probe), theta.dot(probe), 1e-9) << "channel " << k;
         EXPECT_NEAR(reg->channel_weight(k), weight, 1e-9) << "channel " << k;

@@ -146,7 +146,11 @@ struct ModelInfo {
         return info;
     }
     // NaN fails every comparison, so these refuse it too.
-    const bool scale_ok = info.scale >= p.renormalise_below && info.scale <= 1.0;
+    // The learner compares its scale with the threshold in its own scalar.
+    const double floor = info.scalar_bytes == 4
+                             ? static_cast<double>(static_cast<float>(p.renormalise_below))
+                             : p.renormalise_below;
+    const bool scale_ok = info.scale >= floor && info.scale <= 1.0;
     bool values_ok = scale_ok && (info.scalar_bytes == 4 || info.scalar_bytes == 8);
     const std::size_t n = static_cast<std::size_t>(info.inputs) * info.outputs;
     for (std::size_t i = 0; values_ok && i < n; ++i) {

@@ -21,8 +21,8 @@ struct RegressionParams {
     S drift{0};
     S prior_variance{100};  // initial P = prior_variance * I, and the ceiling of P's diagonal
     // A channel's estimate is shrunk towards the association's own value by
-    // n / (n + shrink_weight), n its (forgotten) training weight: a channel that never trained
-    // says nothing, one that trained on a few samples says little.
+    // n / (n + shrink_weight), n its training weight (the sum of its activations): a channel
+    // that never trained says nothing, one that trained on a few samples says little.
     S shrink_weight{20};
 };
 
@@ -78,7 +78,7 @@ public:
     [[nodiscard]] S channel_value(int k, const Features& z) const noexcept {
         return theta_[static_cast<std::size_t>(k)].dot(z);
     }
-    // Channel k's training weight: the sum of its activations, forgotten like the samples.
+    // Channel k's training weight: the sum of its activations.
     [[nodiscard]] S channel_weight(int k) const noexcept {
         return weight_[static_cast<std::size_t>(k)];
     }
