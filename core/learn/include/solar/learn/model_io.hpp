@@ -225,9 +225,7 @@ LoadError load_model(QHebb<M, K, S>& learner, std::span<const std::byte> in,
     // Parameters this scalar cannot hold at this size (e.g. a threshold that overflows float).
     if (!QHebb<M, K, S>::fits(info.params)) return LoadError::kBadParams;
     const std::size_t d_bytes = scratch.d.size() * sizeof(S);
-    std::memcpy(scratch.d.data(), in.data() + kModelHeaderBytes, d_bytes);
-    for (const S d : scratch.d)
-        if (!num::is_finite(d)) return LoadError::kBadValues;  // a double beyond float's range
+    std::memcpy(scratch.d.data(), in.data() + kModelHeaderBytes, d_bytes);  // checked by inspect
     learner.restore(info.params, scratch.d, static_cast<S>(info.scale), info.samples);
     return LoadError::kOk;
 }

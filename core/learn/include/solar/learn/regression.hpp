@@ -5,7 +5,6 @@
 
 #include <Eigen/Core>
 #include <array>
-#include <cstdint>
 
 #include "solar/channels/modes.hpp"
 #include "solar/numeric/math.hpp"
@@ -39,7 +38,6 @@ public:
         for (auto& t : theta_) t.setZero();
         for (auto& c : cov_) c = Cov::Identity() * p_.prior_variance;
         weight_.fill(S{0});
-        trained_ = 0;
     }
     [[nodiscard]] const Params& params() const noexcept { return p_; }
 
@@ -70,7 +68,6 @@ public:
                 }
             weight_[static_cast<std::size_t>(k)] += a;
         }
-        ++trained_;
         return true;
     }
 
@@ -88,7 +85,6 @@ public:
     [[nodiscard]] const Cov& covariance(int k) const noexcept {
         return cov_[static_cast<std::size_t>(k)];
     }
-    [[nodiscard]] std::uint64_t trained() const noexcept { return trained_; }
 
     // The value inside a mode: the estimates of the 3 channels of its window, each shrunk
     // towards `fallback` (the association's own value) by how little it was trained, weighted
@@ -115,7 +111,6 @@ private:
     std::array<Features, static_cast<std::size_t>(K)> theta_{};
     std::array<Cov, static_cast<std::size_t>(K)> cov_{};
     std::array<S, static_cast<std::size_t>(K)> weight_{};
-    std::uint64_t trained_ = 0;
 };
 
 }  // namespace solar::learn
