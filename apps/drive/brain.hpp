@@ -15,6 +15,7 @@
 
 namespace solar::drive {
 
+inline constexpr std::string_view kModelName = "drive.model";
 inline constexpr std::string_view kSteerModelName = "steer.sqhb";
 inline constexpr std::string_view kThrottleModelName = "throttle.sqhb";
 

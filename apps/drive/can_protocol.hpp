@@ -263,7 +263,14 @@ struct RxCounters {
 // Checks every inbound frame; only frames that pass reach the app.
 class Receiver {
 public:
-    enum class Kind : std::uint8_t { kDropped, kCommand, kHeartbeat, kRcBridgeA, kRcBridgeB };
+    enum class Kind : std::uint8_t {
+        kDropped,
+        kCommand,
+        kDisarm,
+        kHeartbeat,
+        kRcBridgeA,
+        kRcBridgeB
+    };
 
     Kind accept(const hal::CanFrame& f, Command& command) noexcept {
         const Message* m = find_message(f.id);

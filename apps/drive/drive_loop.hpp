@@ -32,6 +32,7 @@ struct Settings {
     double cautious_throttle = 0.6;    // throttle factor while supervision is needed
     int low_confidence_frames = 3;     // consecutive unsure frames that raise the flag
     int confident_frames = 10;         // consecutive sure frames that clear it
+    hal::StampNs unsure_stop_ns = hal::kNsPerS;
     hal::StampNs save_period_ns = 30 * hal::kNsPerS;  // while armed and learning
     double prior_softness = 0.15;  // of the route prior's side preference (stick units)
     // Self-reinforcement (ALGORITHMS.md 4): while the car drives itself and the self-assessment
@@ -75,6 +76,7 @@ struct LoopCounters {
 
 struct BootReport {
     ModelReport steer, throttle;
+    std::string_view refused;
 };
 
 // `Devices` is the board's bundle of device objects (camera, servo, rc, can, clock, storage,
@@ -262,6 +264,7 @@ private:
                 case can::Receiver::Kind::kRcBridgeB:
                     ++counters_.rc_bridge_frames;  // read by boards whose RC comes over CAN
                     break;
+                case can::Receiver::Kind::kDisarm:
                 case can::Receiver::Kind::kDropped:
                     break;
             }

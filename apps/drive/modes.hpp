@@ -26,7 +26,8 @@ enum class FailsafeCause : std::uint8_t {
     kStaleCamera = 1,
     kRcLost = 2,
     kHeartbeatLost = 3,
-    kLoopOverrun = 4
+    kLoopOverrun = 4,
+    kServoFault = 5
 };
 
 [[nodiscard]] constexpr std::string_view to_string(Mode m) noexcept {
@@ -51,7 +52,9 @@ struct SafetyConfig {
     hal::StampNs frame_period_ns = 33'333'333;
     int max_missing_frames = 3;                        // more missing than this: stale camera
     hal::StampNs rc_timeout_ns = 100 * hal::kNsPerMs;  // no fresh RC sample for this long: lost
+    hal::StampNs camera_timeout_ns = 150 * hal::kNsPerMs;
     hal::StampNs heartbeat_timeout_ns = 0;             // 0: no CAN heartbeat required
+    bool heartbeat_required = false;
     hal::StampNs loop_budget_ns = 50 * hal::kNsPerMs;  // a step longer than this is an overrun
     double stick_dead_band = 0.08;                     // normalised stick travel
     hal::StampNs override_release_ns = 300 * hal::kNsPerMs;  // sticks centred this long: hand back

@@ -15,13 +15,15 @@ namespace solar::drive::host_sim {
 
 namespace hs = solar::host_sim;
 
-Settings settings_for(const Devices& d) {
+Settings settings_for(const Devices& d) { return settings_for(d.sim); }
+
+Settings settings_for(const hs::Simulation& sim) {
     Settings s;
-    s.safety.frame_period_ns = d.sim.frame_period_ns();
+    s.safety.frame_period_ns = sim.frame_period_ns();
     s.roi_top_row =
-        static_cast<int>(std::ceil(d.sim.renderer().horizon_row())) + config::kRowsBelowHorizon;
-    s.steer_limit_rad = d.sim.scenario().car.steer_limit_rad;
-    s.max_speed_mps = d.sim.scenario().car.max_speed_mps;
+        static_cast<int>(std::ceil(sim.renderer().horizon_row())) + config::kRowsBelowHorizon;
+    s.steer_limit_rad = sim.scenario().car.steer_limit_rad;
+    s.max_speed_mps = sim.scenario().car.max_speed_mps;
     s.rc_steer = hs::Teacher::stick_calibration();
     s.rc_throttle = hs::Teacher::stick_calibration();
     return s;

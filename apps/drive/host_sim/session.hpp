@@ -19,6 +19,9 @@ using Board = solar::host_sim::HostSimBoard;
 using Devices = Board::Devices;
 using Loop = DriveLoop<Board>;
 
+// The drive settings for a car in this simulation (frame period, road region, limits, sticks).
+Settings settings_for(const solar::host_sim::Simulation& sim);
+
 struct SessionOptions {
     std::string scenario = "loop";  // name of a bundled scenario or a path to a JSON file
     double teach_s = 60;            // the person drives (and the car learns) this long

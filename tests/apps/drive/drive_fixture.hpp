@@ -63,4 +63,15 @@ struct Car {
     StepRecord last;
 };
 
+// Teaches `seconds` on the loop, disarms over CAN (which saves) and returns the folder.
+inline std::string taught_storage(const std::string& tag, double seconds) {
+    const std::string dir = temp_dir(tag);
+    Car car("loop", 1e9, 120, {}, dir);
+    car.run_until(seconds);
+    EXPECT_GT(car.loop->counters().lessons, 200u);
+    car.dev->can.inject(can::pack(can::Command{can::ArmRequest::kDisarm}));
+    EXPECT_TRUE(car.step().saved);
+    return dir;
+}
+
 }  // namespace solar::drive::test

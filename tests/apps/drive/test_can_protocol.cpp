@@ -144,12 +144,15 @@ TEST(CanReceiver, UnknownIdsWrongLengthsAndSkippedCountersAreCountedAndDropped) 
     c.arm = ArmRequest::kArm;
     for (std::uint8_t k = 0; k < 20; ++k) {
         c.counter = k & 15;
-        EXPECT_EQ(rx.accept(pack(c), cmd), Receiver::Kind::kCommand);
+        // The first two only show that the sender counts.
+        EXPECT_EQ(rx.accept(pack(c), cmd), k < 2 ? Receiver::Kind::kDropped : Receiver::Kind::kCommand);
     }
     EXPECT_EQ(cmd.arm, ArmRequest::kArm);
     c.counter = 9;  // should have been 4
     EXPECT_EQ(rx.accept(pack(c), cmd), Receiver::Kind::kDropped);
-    c.counter = 10;  // in sequence again after the skip
+    c.counter = 10;
+    EXPECT_EQ(rx.accept(pack(c), cmd), Receiver::Kind::kDropped);
+    c.counter = 11;  // in sequence twice again after the skip
     EXPECT_EQ(rx.accept(pack(c), cmd), Receiver::Kind::kCommand);
 
     hal::CanFrame unknown = frame_for(kIdCommand);
@@ -165,18 +168,81 @@ TEST(CanReceiver, UnknownIdsWrongLengthsAndSkippedCountersAreCountedAndDropped) 
         static_cast<std::uint8_t>(bad_mode.data[0] | (7u << 2));  // mode 7: undefined
     EXPECT_EQ(rx.accept(bad_mode, cmd), Receiver::Kind::kDropped);
     hal::CanFrame hb = frame_for(kIdHeartbeat);
-    EXPECT_EQ(rx.accept(hb, cmd), Receiver::Kind::kHeartbeat);
-    const auto rc = pack(RcBridge{});
-    EXPECT_EQ(rx.accept(rc[0], cmd), Receiver::Kind::kRcBridgeA);
-    EXPECT_EQ(rx.accept(rc[1], cmd), Receiver::Kind::kRcBridgeB);
+    for (std::uint8_t k = 0; k < 3; ++k) {
+        hb.data[0] = k;
+        EXPECT_EQ(rx.accept(hb, cmd), k < 2 ? Receiver::Kind::kDropped : Receiver::Kind::kHeartbeat);
+    }
+    RcBridge bridge;
+    for (std::uint8_t k = 0; k < 3; ++k) {
+        bridge.counter = k;
+        const auto rc = pack(bridge);
+        EXPECT_EQ(rx.accept(rc[0], cmd), Receiver::Kind::kRcBridgeA);
+        EXPECT_EQ(rx.accept(rc[1], cmd), k < 2 ? Receiver::Kind::kDropped : Receiver::Kind::kRcBridgeB);
+    }
 
     const RxCounters& n = rx.counters();
-    EXPECT_EQ(n.accepted, 24u);
-    EXPECT_EQ(n.bad_counter, 1u);
+    EXPECT_EQ(n.accepted, 18u + 1u + 1u + 3u + 1u);
+    EXPECT_EQ(n.bad_counter, 2u + 2u + 2u + 2u);  // command start and skip, heartbeat, bridge
     EXPECT_EQ(n.unknown_id, 2u);
     EXPECT_EQ(n.bad_length, 1u);
     EXPECT_EQ(n.bad_value, 1u);
-    EXPECT_EQ(n.dropped(), 5u);
+    EXPECT_EQ(n.dropped(), 12u);
+}
+
+TEST(CanReceiver, TheFirstCommandAfterBootAndTheOneAfterABreakAreNotTrusted) {
+    Receiver rx;
+    Command cmd;
+    Command c;
+    c.arm = ArmRequest::kArm;
+    c.counter = 7;  // any counter: it proves nothing yet
+    EXPECT_EQ(rx.accept(pack(c), cmd), Receiver::Kind::kDropped);
+    c.counter = 8;
+    EXPECT_EQ(rx.accept(pack(c), cmd), Receiver::Kind::kDropped);
+    c.counter = 9;
+    EXPECT_EQ(rx.accept(pack(c), cmd), Receiver::Kind::kCommand);
+    c.counter = 3;  // a stray frame
+    EXPECT_EQ(rx.accept(pack(c), cmd), Receiver::Kind::kDropped);
+    c.counter = 4;  // not adopted as the new sequence at once
+    EXPECT_EQ(rx.accept(pack(c), cmd), Receiver::Kind::kDropped);
+    c.counter = 5;
+    EXPECT_EQ(rx.accept(pack(c), cmd), Receiver::Kind::kCommand);
+}
+
+TEST(CanReceiver, AHeartbeatThatRepeatsItsCounterIsNoHeartbeat) {
+    Receiver rx;
+    Command cmd;
+    hal::CanFrame hb = frame_for(kIdHeartbeat);
+    for (std::uint8_t k = 0; k < 3; ++k) {
+        hb.data[0] = k;
+        (void)rx.accept(hb, cmd);
+    }
+    for (int i = 0; i < 10; ++i) EXPECT_EQ(rx.accept(hb, cmd), Receiver::Kind::kDropped) << i;
+    RcBridge bridge;
+    for (std::uint8_t k = 0; k < 3; ++k) {
+        bridge.counter = k;
+        (void)rx.accept(pack(bridge)[1], cmd);
+    }
+    EXPECT_EQ(rx.accept(pack(bridge)[1], cmd), Receiver::Kind::kDropped);
+}
+
+TEST(CanReceiver, ADisarmIsHonouredWhateverItsCounter) {
+    Receiver rx;
+    Command cmd;
+    Command disarm{ArmRequest::kDisarm};
+    disarm.counter = 5;  // the first frame after boot
+    EXPECT_EQ(rx.accept(pack(disarm), cmd), Receiver::Kind::kDisarm);
+    disarm.counter = 5;  // repeated
+    EXPECT_EQ(rx.accept(pack(disarm), cmd), Receiver::Kind::kDisarm);
+    Command by_mode;
+    by_mode.mode = ModeRequest::kDisarmed;
+    by_mode.counter = 12;
+    EXPECT_EQ(rx.accept(pack(by_mode), cmd), Receiver::Kind::kDisarm);
+    Command arm{ArmRequest::kArm};
+    arm.counter = 2;
+    EXPECT_EQ(rx.accept(pack(arm), cmd), Receiver::Kind::kDropped);
+    hal::CanFrame short_disarm = pack(disarm);
+    short_disarm.dlc = 2;  // not this protocol's command
+    EXPECT_EQ(rx.accept(short_disarm, cmd), Receiver::Kind::kDropped);
 }
 
 TEST(CanLog, CandumpLineFormat) {

@@ -14,17 +14,6 @@ namespace {
 
 constexpr hal::StampNs kMs = hal::kNsPerMs;
 
-// Teaches `seconds` on the loop, disarms over CAN (which saves) and returns the folder.
-std::string taught_storage(const std::string& tag, double seconds) {
-    const std::string dir = temp_dir(tag);
-    Car car("loop", 1e9, 120, {}, dir);
-    car.run_until(seconds);
-    EXPECT_GT(car.loop->counters().lessons, 200u);
-    car.dev->can.inject(can::pack(can::Command{can::ArmRequest::kDisarm}));
-    EXPECT_TRUE(car.step().saved);
-    return dir;
-}
-
 TEST(DriveLoop, BootsDisarmedThenTeachesFromTheSwitch) {
     Car car("loop");
     EXPECT_EQ(car.boot.steer.state, ModelState::kAbsent);

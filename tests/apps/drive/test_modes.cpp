@@ -90,6 +90,7 @@ class FailsafeTest : public ::testing::TestWithParam<int> {};
 TEST_P(FailsafeTest, EachCauseReachesFailsafeWithin100ms) {
     SafetyConfig cfg;
     cfg.heartbeat_timeout_ns = 300 * kMs;
+    cfg.heartbeat_required = true;  // a car that must not drive without its host
     ModeMachine m(cfg);
     hal::StampNs t = 0;
     m.step(healthy(t, SwitchPosition::kLow));
@@ -119,7 +120,7 @@ TEST_P(FailsafeTest, EachCauseReachesFailsafeWithin100ms) {
         }
         return in;
     };
-    if (cause == 1) detectable = fault_at + (cfg.max_missing_frames) * cfg.frame_period_ns;
+    if (cause == 1) detectable = fault_at + cfg.camera_timeout_ns;
     if (cause == 3) detectable = fault_at + cfg.heartbeat_timeout_ns;
     const hal::StampNs took = time_to(m, Mode::kFailsafe, fault_at, 2000 * kMs, world);
     ASSERT_GE(took, 0) << "never reached failsafe, cause " << cause;
@@ -144,25 +145,105 @@ TEST(DriveModes, AfterAFailsafeTheCarStaysNeutralUntilDisarmedAndRearmed) {
     EXPECT_EQ(m.step(healthy(50 * kMs, SwitchPosition::kHigh)), Mode::kAutoFull);
 }
 
-TEST(DriveModes, CanCommandsArmDisarmAndChooseTheMode) {
+// ---- the switch is a level; CAN acts only inside what it allows -------------------------
+
+Inputs with_command(Inputs in, can::Command c, bool heartbeat = true) {
+    in.command = c;
+    if (heartbeat) in.heartbeat_ns = in.now_ns;
+    return in;
+}
+const can::Command kArmAuto{can::ArmRequest::kArm, can::ModeRequest::kAutoFull};
+
+TEST(DriveModes, SwitchLowIsDisarmedWhateverCanSays) {
+    ModeMachine m;
+    for (int i = 0; i < 10; ++i) {
+        const Inputs in = with_command(healthy(i * 10 * kMs, SwitchPosition::kLow), kArmAuto);
+        EXPECT_EQ(m.step(in), Mode::kDisarmed) << i;
+        EXPECT_TRUE(m.authority(in).neutral);
+    }
+}
+
+TEST(DriveModes, FlippingTheSwitchLowDisarmsWhileTheHostKeepsArming) {
     ModeMachine m;
     m.step(healthy(0, SwitchPosition::kLow));
-    can::Command c;
-    c.arm = can::ArmRequest::kArm;
-    c.mode = can::ModeRequest::kTeach;
-    Inputs in = healthy(10 * kMs, SwitchPosition::kLow);
-    in.command = c;
-    EXPECT_EQ(m.step(in), Mode::kTeach);
-    c = {};
-    c.mode = can::ModeRequest::kAutoSteer;
-    in = healthy(20 * kMs, SwitchPosition::kLow);
-    in.command = c;
-    EXPECT_EQ(m.step(in), Mode::kAutoSteer);
-    c = {};
-    c.arm = can::ArmRequest::kDisarm;
-    in = healthy(30 * kMs, SwitchPosition::kLow);
-    in.command = c;
-    EXPECT_EQ(m.step(in), Mode::kDisarmed);
+    ASSERT_EQ(m.step(with_command(healthy(10 * kMs, SwitchPosition::kHigh), kArmAuto)),
+              Mode::kAutoFull);
+    for (int i = 2; i < 12; ++i)
+        EXPECT_EQ(m.step(with_command(healthy(i * 10 * kMs, SwitchPosition::kLow), kArmAuto)),
+                  Mode::kDisarmed)
+            << "step " << i;
+}
+
+TEST(DriveModes, BootingWithTheSwitchHighACanArmDoesNotDrive) {
+    ModeMachine m;
+    for (int i = 0; i < 10; ++i)
+        EXPECT_EQ(m.step(with_command(healthy(i * 10 * kMs, SwitchPosition::kHigh), kArmAuto)),
+                  Mode::kDisarmed)
+            << "step " << i;
+}
+
+TEST(DriveModes, ACanAutoRequestDoesNotSkipTheHandBack) {
+    ModeMachine m;
+    m.step(healthy(0, SwitchPosition::kLow));
+    ASSERT_EQ(m.step(healthy(10 * kMs, SwitchPosition::kHigh)), Mode::kAutoFull);
+    Inputs grab = healthy(20 * kMs, SwitchPosition::kHigh);
+    grab.stick_steer = 0.5;
+    ASSERT_EQ(m.step(grab), Mode::kOverride);
+    // Sticks released; the host asks for auto at once, every step.
+    for (hal::StampNs t = 30 * kMs; t < 320 * kMs; t += 10 * kMs)
+        EXPECT_EQ(m.step(with_command(healthy(t, SwitchPosition::kHigh), kArmAuto)),
+                  Mode::kOverride)
+            << t / kMs << " ms";
+    EXPECT_EQ(m.step(healthy(330 * kMs, SwitchPosition::kHigh)), Mode::kAutoFull);
+}
+
+TEST(DriveModes, ACanDisarmHoldsUntilTheHostArmsWithHeartbeatsOrTheSwitchGoesLow) {
+    ModeMachine m;
+    hal::StampNs t = 0;
+    auto at = [&](SwitchPosition sw) { return healthy(t += 10 * kMs, sw); };
+    m.step(at(SwitchPosition::kLow));
+    ASSERT_EQ(m.step(at(SwitchPosition::kMiddle)), Mode::kTeach);
+    EXPECT_EQ(m.step(with_command(at(SwitchPosition::kMiddle), {can::ArmRequest::kDisarm}, false)),
+              Mode::kDisarmed);
+    EXPECT_EQ(m.step(at(SwitchPosition::kMiddle)), Mode::kDisarmed);  // the disarm holds
+    // A CAN arm without heartbeats is refused; with them the car is back in the switch's mode.
+    const can::Command arm{can::ArmRequest::kArm};
+    EXPECT_EQ(m.step(with_command(at(SwitchPosition::kMiddle), arm, false)), Mode::kDisarmed);
+    EXPECT_EQ(m.step(with_command(at(SwitchPosition::kMiddle), arm, true)), Mode::kTeach);
+    // The host chooses the auto flavour; the switch chooses auto.
+    can::Command steer_only;
+    steer_only.mode = can::ModeRequest::kAutoSteer;
+    EXPECT_EQ(m.step(with_command(at(SwitchPosition::kMiddle), steer_only)), Mode::kTeach);
+    EXPECT_EQ(m.step(at(SwitchPosition::kHigh)), Mode::kAutoSteer);
+    // Disarmed by CAN, re-armed by the switch through "disarmed".
+    m.step(with_command(at(SwitchPosition::kHigh), {can::ArmRequest::kDisarm}));
+    EXPECT_EQ(m.step(at(SwitchPosition::kHigh)), Mode::kDisarmed);
+    EXPECT_EQ(m.step(at(SwitchPosition::kLow)), Mode::kDisarmed);
+    EXPECT_EQ(m.step(at(SwitchPosition::kMiddle)), Mode::kTeach);
+}
+
+TEST(DriveModes, ACarArmedOverCanFailsafesWhenTheHeartbeatsStop) {
+    SafetyConfig cfg;
+    ModeMachine m(cfg);
+    hal::StampNs t = 0;
+    m.step(healthy(t, SwitchPosition::kLow));
+    m.step(healthy(t += 10 * kMs, SwitchPosition::kHigh));
+    m.step(with_command(healthy(t += 10 * kMs, SwitchPosition::kHigh), {can::ArmRequest::kDisarm}));
+    ASSERT_EQ(m.step(with_command(healthy(t += 10 * kMs, SwitchPosition::kHigh),
+                                  {can::ArmRequest::kArm})),
+              Mode::kAutoFull);
+    const hal::StampNs last_heartbeat = t;
+    const hal::StampNs took = time_to(m, Mode::kFailsafe, t + 10 * kMs, 2000 * kMs,
+                                      [](hal::StampNs now) { return healthy(now, SwitchPosition::kHigh); });
+    ASSERT_GE(took, 0) << "a host that armed the car and went silent kept it driving";
+    EXPECT_LE(t + 10 * kMs + took - last_heartbeat, cfg.heartbeat_timeout_ns + 100 * kMs);
+    EXPECT_EQ(m.cause(), FailsafeCause::kHeartbeatLost);
+    // A car armed by the switch alone needs no host.
+    ModeMachine rc_only(cfg);
+    rc_only.step(healthy(0, SwitchPosition::kLow));
+    EXPECT_EQ(time_to(rc_only, Mode::kFailsafe, 10 * kMs, 2000 * kMs,
+                      [](hal::StampNs now) { return healthy(now, SwitchPosition::kHigh); }),
+              -1);
 }
 
 }  // namespace

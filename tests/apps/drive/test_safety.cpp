@@ -1,0 +1,535 @@
+// The safety model on a simulated car with misbehaving devices (apps/drive/README.md, "Safety
+// model"): CAN disarm never lost, failsafes bounded in time, nothing fails open, persistence
+// never overwrites what it could not read.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <map>
+#include <vector>
+
+#include "harsh_board.hpp"
+
+namespace solar::drive::test {
+namespace {
+
+constexpr hal::StampNs kMs = hal::kNsPerMs;
+
+// The host computer on the bus: commands with an advancing counter, heartbeats likewise.
+struct Host {
+    std::uint8_t cmd_counter = 0, hb_counter = 0;
+    double speed_limit_mps = 5.0;
+    hal::CanFrame command(can::Command c) {
+        c.counter = cmd_counter++ & 15;
+        return can::pack(c);
+    }
+    hal::CanFrame keep() {
+        can::Command c;
+        c.speed_limit_mps = speed_limit_mps;
+        return command(c);
+    }
+    hal::CanFrame heartbeat() {
+        hal::CanFrame f = can::frame_for(can::kIdHeartbeat);
+        f.data[0] = hb_counter++;
+        return f;
+    }
+    // A few commands, one per step, so the receiver trusts the counter.
+    template <class C>
+    void sync(C& car) {
+        for (int i = 0; i < 3; ++i) {
+            car.dev->can.inject(keep());
+            car.step();
+        }
+    }
+};
+
+bool is_auto(Mode m) { return m == Mode::kAutoFull || m == Mode::kAutoSteer; }
+
+// Every file in `dir` with its bytes.
+std::map<std::string, std::string> snapshot(const std::string& dir) {
+    std::map<std::string, std::string> files;
+    for (const auto& e : std::filesystem::directory_iterator(dir)) {
+        std::ifstream in(e.path(), std::ios::binary);
+        files[e.path().filename().string()] =
+            std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+    }
+    return files;
+}
+
+// ---- 2: a CAN disarm is never lost -------------------------------------------------------
+
+TEST(Safety, ACanDisarmIsHonouredWhateverItsCounter) {
+    for (const int skip : {1, 0}) {  // one command lost on the bus; the same counter again
+        HarshCar car("loop");
+        Host host;
+        car.run_until(2);
+        host.sync(car);
+        ASSERT_EQ(car.last.mode, Mode::kTeach);
+        if (skip == 1) ++host.cmd_counter;
+        if (skip == 0) --host.cmd_counter;
+        car.dev->can.inject(host.command({can::ArmRequest::kDisarm}));
+        EXPECT_EQ(car.step().mode, Mode::kDisarmed) << "skip " << skip;
+        EXPECT_TRUE(car.servos_neutral());
+        car.run_until(car.dev->sim.now_s() + 1);  // the switch still says teach
+        EXPECT_EQ(car.last.mode, Mode::kDisarmed);
+    }
+}
+
+TEST(Safety, ACanDisarmIsNotLostToALaterCommandInTheSameStep) {
+    HarshCar car("loop");
+    Host host;
+    car.run_until(2);
+    host.sync(car);
+    ASSERT_EQ(car.last.mode, Mode::kTeach);
+    car.dev->can.inject(host.command({can::ArmRequest::kDisarm}));
+    can::Command route;
+    route.route = can::RoutePrior::kLeft;
+    route.speed_limit_mps = 5;
+    car.dev->can.inject(host.command(route));
+    EXPECT_EQ(car.step().mode, Mode::kDisarmed);
+    EXPECT_TRUE(car.servos_neutral());
+}
+
+TEST(Safety, ACanDisarmStandsWithin100msUnderAFlood) {
+    HarshCar car("loop");
+    Host host;
+    car.run_until(2);
+    host.sync(car);
+    ASSERT_EQ(car.last.mode, Mode::kTeach);
+    hal::CanFrame junk;
+    junk.id = 0x050;  // another node's traffic, at a higher priority than ours
+    junk.dlc = 8;
+    auto flood = [&] {
+        for (int i = 0; i < 60; ++i) car.dev->can.inject(junk);
+    };
+    for (int i = 0; i < 10; ++i) {
+        flood();
+        car.step();
+    }
+    flood();
+    car.dev->can.inject(host.command({can::ArmRequest::kDisarm}));
+    const hal::StampNs sent = car.dev->sim.now_ns();
+    hal::StampNs took = -1;
+    for (int i = 0; i < 30 && took < 0; ++i) {
+        flood();
+        const StepRecord r = car.step();
+        if (r.mode == Mode::kDisarmed && car.servos_neutral()) took = r.stamp_ns - sent;
+    }
+    ASSERT_GE(took, 0) << "the disarm was lost in the flood";
+    EXPECT_LE(took, 100 * kMs);
+}
+
+// ---- 3: low confidence stops the car within its bound ------------------------------------
+
+TEST(Safety, AnUnsureCarStopsWithinItsBound) {
+    const std::string dir = taught_storage("harsh-unsure", 25);
+    HarshCar car("lighting", {}, 0.5, dir);
+    ASSERT_EQ(car.boot.steer.state, ModelState::kLoaded);
+    const hal::StampNs bound = car.settings.unsure_stop_ns;
+    hal::StampNs flagged_since = -1;
+    int stopped = 0, cautious = 0;
+    while (car.dev->sim.now_s() < 20) {
+        const StepRecord r = car.step();
+        if (!is_auto(r.mode) || !r.needs_supervision) {
+            flagged_since = -1;
+            continue;
+        }
+        if (flagged_since < 0) flagged_since = r.stamp_ns;
+        if (r.stamp_ns - flagged_since >= bound) {
+            EXPECT_TRUE(car.servos_neutral()) << "unsure for " << (r.stamp_ns - flagged_since);
+            ++stopped;
+        } else if (r.predicted) {
+            EXPECT_LE(r.out_throttle,
+                      static_cast<float>(car.settings.cautious_throttle) * r.pred_throttle + 1e-6f);
+            ++cautious;
+        }
+    }
+    EXPECT_GT(stopped, 0);
+    EXPECT_GT(cautious, 0);
+}
+
+// ---- 4: saving never holds the outputs ----------------------------------------------------
+
+TEST(Safety, SavingOnASlowCardNeverHoldsTheServos) {
+    Faults f;
+    f.storage_latency_ns = 300 * kMs;  // per write
+    const std::string dir = temp_dir("slow-card");
+    HarshCar car("loop", f, 1e9, dir);
+    car.run_until(70);  // armed (teaching) for more than two save periods
+    EXPECT_LE(car.dev->servo.max_gap_ns, 100 * kMs);
+    EXPECT_GE(car.loop->counters().saves, 2u);
+    EXPECT_EQ(car.loop->counters().save_failures, 0u);
+    EXPECT_NE(car.last.mode, Mode::kFailsafe);
+    // What it saved is a model the next boot loads.
+    const std::uint64_t lessons = car.loop->counters().lessons;
+    HarshCar again("loop", {}, 1e9, dir);
+    EXPECT_EQ(again.boot.steer.state, ModelState::kLoaded);
+    EXPECT_GT(brain().steer.samples(), lessons / 3);
+}
+
+// ---- 5: a bad mode channel is refused at boot ---------------------------------------------
+
+TEST(Safety, AModeChannelThatIsNotASwitchIsRefusedAtBoot) {
+    for (const std::size_t ch : {std::size_t{9}, std::size_t{0}, std::size_t{1}}) {
+        Faults f;
+        f.mode_channel = ch;
+        HarshCar car("loop", f, 2);  // the teacher's switch goes to teach, then auto at 2 s
+        EXPECT_FALSE(car.boot.refused.empty()) << "channel " << ch;
+        int armed = 0;
+        while (car.dev->sim.now_s() < 5) {
+            const StepRecord r = car.step();
+            armed += r.mode != Mode::kDisarmed ? 1 : 0;
+            EXPECT_TRUE(car.servos_neutral());
+        }
+        EXPECT_EQ(armed, 0) << "channel " << ch;
+    }
+}
+
+// ---- 6: a stale camera in time, and a camera wait that overshoots ------------------------
+
+class StaleCamera : public ::testing::TestWithParam<double> {};
+
+TEST_P(StaleCamera, IsNeutralWithinItsTimeoutOfTheLastFrame) {
+    HarshCar car("loop", {}, 1e9, temp_dir("stale"), GetParam());
+    car.run_until(3);
+    ASSERT_EQ(car.last.mode, Mode::kTeach) << "a healthy camera at " << GetParam() << " fps";
+    const hal::StampNs last_frame = car.dev->sim.frame_stamp_ns();
+    car.dev->sim.set_camera_stalled(true);
+    hal::StampNs neutral_at = -1;
+    for (int i = 0; i < 200 && neutral_at < 0; ++i) {
+        const StepRecord r = car.step();
+        if (r.mode == Mode::kFailsafe && car.servos_neutral()) {
+            EXPECT_EQ(r.cause, FailsafeCause::kStaleCamera);
+            neutral_at = r.stamp_ns;
+        }
+    }
+    ASSERT_GE(neutral_at, 0);
+    // The timeout counts from the last frame; the reaction adds less than a physics step.
+    EXPECT_LE(neutral_at - last_frame, car.settings.safety.camera_timeout_ns + 5 * kMs)
+        << GetParam() << " fps";
+}
+
+INSTANTIATE_TEST_SUITE_P(Fps, StaleCamera, ::testing::Values(10.0, 30.0));
+
+TEST(Safety, ACameraWaitPastItsDeadlineIsAnOverrun) {
+    HarshCar car("loop");
+    car.run_until(3);
+    ASSERT_EQ(car.last.mode, Mode::kTeach);
+    car.faults.camera_overshoot_ns = 80 * kMs;  // budget 50 ms
+    car.step();
+    car.faults.camera_overshoot_ns = 0;
+    const hal::StampNs late_at = car.dev->sim.now_ns();
+    hal::StampNs took = -1;
+    for (int i = 0; i < 10 && took < 0; ++i) {
+        const StepRecord r = car.step();
+        if (r.mode == Mode::kFailsafe) {
+            EXPECT_EQ(r.cause, FailsafeCause::kLoopOverrun);
+            EXPECT_TRUE(car.servos_neutral());
+            took = r.stamp_ns - late_at;
+        }
+    }
+    ASSERT_GE(took, 0) << "a camera that blocked 80 ms past its deadline went unnoticed";
+    EXPECT_LE(took, 100 * kMs);
+}
+
+// ---- 7, 8: heartbeats must count, and a CAN arm needs them --------------------------------
+
+TEST(Safety, ACanArmNeedsHeartbeatsAndAStuckHostFailsafes) {
+    HarshCar car("loop", {}, 20);
+    Host host;
+    car.run_until(22);
+    host.sync(car);
+    ASSERT_EQ(car.last.mode, Mode::kAutoFull);
+    car.dev->can.inject(host.command({can::ArmRequest::kDisarm}));
+    ASSERT_EQ(car.step().mode, Mode::kDisarmed);
+    // The host wants the car back, but sends no heartbeats: refused.
+    for (int i = 0; i < 10; ++i) {
+        can::Command arm{can::ArmRequest::kArm};
+        arm.speed_limit_mps = 5;
+        car.dev->can.inject(host.command(arm));
+        EXPECT_EQ(car.step().mode, Mode::kDisarmed);
+    }
+    // With heartbeats it may.
+    for (int i = 0; i < 10; ++i) {
+        car.dev->can.inject(host.heartbeat());
+        can::Command arm{can::ArmRequest::kArm};
+        arm.speed_limit_mps = 5;
+        car.dev->can.inject(host.command(arm));
+        car.step();
+    }
+    ASSERT_EQ(car.last.mode, Mode::kAutoFull);
+    // The host hangs, repeating one heartbeat: that is no heartbeat.
+    const hal::CanFrame stuck = host.heartbeat();
+    const hal::StampNs hung_at = car.dev->sim.now_ns();
+    hal::StampNs took = -1;
+    for (int i = 0; i < 60 && took < 0; ++i) {
+        car.dev->can.inject(stuck);
+        const StepRecord r = car.step();
+        if (r.mode == Mode::kFailsafe) {
+            EXPECT_EQ(r.cause, FailsafeCause::kHeartbeatLost);
+            EXPECT_TRUE(car.servos_neutral());
+            took = r.stamp_ns - hung_at;
+        }
+    }
+    ASSERT_GE(took, 0) << "a host repeating one heartbeat kept the car alive";
+    EXPECT_LE(took, car.settings.safety.heartbeat_timeout_ns + 100 * kMs);
+}
+
+// ---- 9: the speed limit fails closed ------------------------------------------------------
+
+TEST(Safety, TheSpeedLimitFailsClosed) {
+    HarshCar car("loop", {}, 20);
+    Host host;
+    host.speed_limit_mps = 0.6;
+    car.run_until(22);
+    host.sync(car);
+    ASSERT_EQ(car.last.mode, Mode::kAutoFull);
+    const float cap = 0.6f / static_cast<float>(car.settings.max_speed_mps);
+    for (int i = 0; i < 10; ++i) {
+        car.dev->can.inject(host.keep());
+        const StepRecord r = car.step();
+        EXPECT_LE(r.out_throttle, cap + 1e-6f);
+    }
+    ASSERT_GT(car.last.out_throttle, 0.f);
+    // A command that says only where to go carries the limit 0: stand still.
+    for (int i = 0; i < 5; ++i) {
+        can::Command route;
+        route.route = can::RoutePrior::kLeft;
+        car.dev->can.inject(host.command(route));
+        const StepRecord r = car.step();
+        EXPECT_EQ(r.out_throttle, 0.f) << "step " << i;
+    }
+}
+
+// ---- 10: the transmit whitelist is the board's contract; our ids from others are faults ---
+
+struct BusWithoutWhitelist {
+    hal::Status send(const hal::CanFrame&) noexcept { return hal::Status::kOk; }
+    hal::Status receive(hal::CanFrame&, hal::StampNs) noexcept { return hal::Status::kTimeout; }
+    hal::Status set_filters(std::span<const hal::CanFilter>) noexcept { return hal::Status::kOk; }
+    [[nodiscard]] hal::CanCounters counters() const noexcept { return {}; }
+    [[nodiscard]] hal::BusState state() const noexcept { return hal::BusState::kActive; }
+};
+
+TEST(Safety, TheTransmitWhitelistIsPartOfTheBoardContract) {
+    EXPECT_FALSE(hal::CanBus<BusWithoutWhitelist>);
+    EXPECT_TRUE(hal::CanBus<hal::CanLoopback<>>);
+    Faults f;
+    f.whitelist_fails = true;
+    HarshCar car("loop", f, 2);
+    EXPECT_FALSE(car.boot.refused.empty());
+    int armed = 0;
+    while (car.dev->sim.now_s() < 4) armed += car.step().mode != Mode::kDisarmed ? 1 : 0;
+    EXPECT_EQ(armed, 0);
+}
+
+TEST(Safety, FramesWithOurIdsFromAnotherNodeAreFaults) {
+    HarshCar car("loop");
+    car.run_until(2);
+    const std::uint32_t dropped0 = car.loop->can_counters().dropped();
+    for (const std::uint32_t id : {can::kIdTelemetry, can::kIdStatus}) {
+        hal::CanFrame imposter = can::frame_for(id);
+        for (int i = 0; i < 5; ++i) car.dev->can.inject(imposter);
+    }
+    const StepRecord r = car.step();
+    EXPECT_EQ(car.loop->can_counters().dropped(), dropped0 + 10);
+    EXPECT_EQ(r.mode, Mode::kTeach);
+    // The car's own frames are not heard back as faults.
+    car.run_until(3);
+    EXPECT_EQ(car.loop->can_counters().dropped(), dropped0 + 10);
+}
+
+// ---- 11: persistence never overwrites what it could not read ------------------------------
+
+TEST(Safety, AModelThatCouldNotBeReadIsNeverOverwritten) {
+    const std::string dir = taught_storage("unreadable", 10);
+    const auto before = snapshot(dir);
+    ASSERT_FALSE(before.empty());
+    Faults f;
+    f.read_io_error = true;
+    {
+        HarshCar car("loop", f, 1e9, dir);
+        EXPECT_EQ(car.boot.steer.state, ModelState::kUnreadable);
+        car.run_until(40);  // a periodic save is due at 30 s
+        Host host;
+        car.dev->can.inject(host.command({can::ArmRequest::kDisarm}));
+        car.step();  // and one on disarm
+        EXPECT_GT(car.loop->counters().lessons, 500u);
+    }
+    EXPECT_EQ(snapshot(dir), before);
+}
+
+TEST(Safety, ARefusedModelThatCannotBeKeptAsideIsNeverOverwritten) {
+    const std::string dir = temp_dir("stuck-refused");
+    for (const std::string_view name : {kModelName, std::string_view("steer.sqhb")})
+        std::ofstream(dir + "/" + std::string(name)) << "someone's model, damaged";
+    const auto before = snapshot(dir);
+    Faults f;
+    f.rename_fails = true;
+    {
+        HarshCar car("loop", f, 1e9, dir);
+        EXPECT_EQ(car.boot.steer.state, ModelState::kRefused);
+        EXPECT_TRUE(car.boot.steer.kept_name().empty());
+        car.run_until(40);
+    }
+    const auto after = snapshot(dir);
+    for (const auto& [name, bytes] : before) {
+        ASSERT_TRUE(after.count(name)) << name;
+        EXPECT_EQ(after.at(name), bytes) << name;
+    }
+}
+
+TEST(Safety, AModelWithOtherThresholdsThanTheBuildIsRefused) {
+    const std::string dir = temp_dir("other-thresholds");
+    {
+        Car car("loop", 1e9, 120, {}, dir);
+        learn::Params p = config::learner_params();
+        p.match_low = 0.5;  // a car that would never ask for help
+        brain().steer.reset(p);
+        car.run_until(6);
+        Host host;
+        car.dev->can.inject(host.command({can::ArmRequest::kDisarm}));
+        ASSERT_TRUE(car.step().saved);
+    }
+    HarshCar car("loop", {}, 1e9, dir);
+    EXPECT_EQ(car.boot.steer.state, ModelState::kRefused);
+    EXPECT_EQ(brain().steer.params().match_low, config::learner_params().match_low);
+}
+
+TEST(Safety, APowerCutDuringASaveLeavesAConsistentPair) {
+    const std::string dir = temp_dir("power-cut");
+    {
+        Faults f;
+        f.writes_before_crash = 1;
+        HarshCar car("loop", f, 1e9, dir);
+        car.run_until(65);  // saves at 30 and 60 s; the card dies after one write
+    }
+    HarshCar car("loop", {}, 1e9, dir);
+    EXPECT_EQ(car.boot.steer.state, ModelState::kLoaded);
+    EXPECT_EQ(car.boot.throttle.state, ModelState::kLoaded);
+    EXPECT_GT(brain().steer.samples(), 0u);
+    EXPECT_EQ(brain().steer.samples(), brain().throttle.samples()) << "a mixed pair";
+}
+
+// ---- 12: smaller ones ----------------------------------------------------------------------
+
+TEST(Safety, ASteeringThatIsNotANumberStopsTheCar) {
+    HarshCar car("loop", {}, 20);
+    car.run_until(22);
+    ASSERT_EQ(car.last.mode, Mode::kAutoFull);
+    ASSERT_GT(car.last.out_throttle, 0.f);
+    // Poison the local regressions (an overflow inside RLS): every channel's estimate is NaN.
+    const channels::Encoder<channels::Cos2Basis, config::SteerLayout> enc(
+        config::SteerLayout(config::kSteerLo, config::kSteerHi));
+    const config::Features::Thumb z = brain().features.thumb;
+    for (float v = -1; v <= 1; v += 0.05f) {
+        const auto u = learn::output_from<config::Scalar, config::kSteerChannels>(enc.encode(v));
+        for (const float y : {3e38f, -3e38f, 3e38f}) (void)brain().regression.train(z, y, u);
+    }
+    ASSERT_TRUE(std::isnan(brain().regression.channel_value(config::kSteerChannels / 2, z)));
+    int stopped = 0;
+    for (int i = 0; i < 10; ++i) {
+        const StepRecord r = car.step();
+        if (r.mode != Mode::kAutoFull) continue;
+        EXPECT_EQ(r.out_throttle, 0.f);
+        EXPECT_TRUE(std::isfinite(r.out_steer));
+        stopped += r.out_throttle == 0.f ? 1 : 0;
+    }
+    EXPECT_GT(stopped, 5);
+}
+
+TEST(Safety, ReverseThrottleIsRateLimited) {
+    HarshCar car("loop");
+    StepRecord prev = car.run_until(3);
+    ASSERT_EQ(prev.mode, Mode::kTeach);
+    ASSERT_GT(prev.out_throttle, 0.1f);
+    car.faults.throttle_stick_us = 1000;  // full reverse
+    bool reached = false;
+    for (int i = 0; i < 60; ++i) {
+        const StepRecord r = car.step();
+        const double dt_s = static_cast<double>(r.stamp_ns - prev.stamp_ns) * 1e-9;
+        const double away_from_zero = std::max(0.0, static_cast<double>(-r.out_throttle)) -
+                                      std::max(0.0, static_cast<double>(-prev.out_throttle));
+        EXPECT_LE(away_from_zero, car.settings.throttle_rise_per_s * dt_s + 1e-5) << i;
+        EXPECT_LE(r.out_throttle, std::max(0.f, prev.out_throttle));  // towards reverse at once
+        reached = reached || r.out_throttle <= -0.99f;
+        prev = r;
+    }
+    EXPECT_TRUE(reached);
+}
+
+TEST(Safety, AClockThatJumpsBackHoldsTheOutputs) {
+    HarshCar car("loop");
+    const StepRecord before = car.run_until(4);
+    ASSERT_EQ(before.mode, Mode::kTeach);
+    car.faults.clock_offset_ns = -2 * hal::kNsPerS;
+    const StepRecord back = car.step();
+    EXPECT_NEAR(back.out_steer, before.out_steer, 1e-6f) << "no time has passed by this clock";
+    EXPECT_LE(back.out_throttle, std::max(0.f, before.out_throttle));
+    for (int i = 0; i < 30; ++i) EXPECT_LE(std::abs(car.step().out_steer), 1.f);
+}
+
+TEST(Safety, BootSetsTheServosNeutralBeforeLoadingTheModels) {
+    HarshCar car("loop", {}, 1e9, temp_dir("boot-neutral"), 30, {}, [](HarshBoard::Devices& d) {
+        d.sim.set_servo(hal::Channel::kThrottle, hal::PulseUs{1800});  // left by a crash
+        d.sim.set_servo(hal::Channel::kSteering, hal::PulseUs{1900});
+    });
+    EXPECT_TRUE(car.dev->storage.neutral_at_first_read.has_value());
+    EXPECT_TRUE(car.dev->storage.neutral_at_first_read.value_or(false));
+    EXPECT_TRUE(car.servos_neutral());
+}
+
+TEST(Safety, AFailingSteeringServoIsAFailsafe) {
+    HarshCar car("loop", {}, 20);
+    car.run_until(22);
+    ASSERT_EQ(car.last.mode, Mode::kAutoFull);
+    car.faults.steering_write_fails = true;
+    const hal::StampNs failed_at = car.dev->sim.now_ns();
+    hal::StampNs took = -1;
+    for (int i = 0; i < 10 && took < 0; ++i) {
+        const StepRecord r = car.step();
+        if (r.mode == Mode::kFailsafe) {
+            EXPECT_EQ(r.cause, FailsafeCause::kServoFault);
+            took = r.stamp_ns - failed_at;
+        }
+    }
+    ASSERT_GE(took, 0);
+    EXPECT_LE(took, 100 * kMs);
+    const solar::host_sim::Simulation& sim = car.dev->sim;
+    EXPECT_EQ(sim.servo_pulse(hal::Channel::kThrottle),
+              sim.servo_calibration(hal::Channel::kThrottle).from_normalised(0.0));
+}
+
+TEST(Safety, CanFeedbackDoesNotTrainWhileDisarmedOrInFailsafe) {
+    for (const bool failsafe : {false, true}) {
+        HarshCar car("loop");
+        Host host;
+        car.run_until(10);
+        host.sync(car);
+        if (failsafe) {
+            car.dev->sim.set_rc_lost(true);
+            car.run_until(car.dev->sim.now_s() + 0.5);
+            ASSERT_EQ(car.last.mode, Mode::kFailsafe);
+        } else {
+            car.dev->can.inject(host.command({can::ArmRequest::kDisarm}));
+            ASSERT_EQ(car.step().mode, Mode::kDisarmed);
+        }
+        const std::vector<float> linkage(brain().steer.raw().begin(), brain().steer.raw().end());
+        const std::uint64_t n0 = car.loop->counters().reinforcements;
+        for (int i = 0; i < 5; ++i) {
+            can::Command c;
+            c.feedback = can::Feedback::kBad;
+            c.speed_limit_mps = 5;
+            car.dev->can.inject(host.command(c));
+            EXPECT_EQ(car.step().mode, failsafe ? Mode::kFailsafe : Mode::kDisarmed);
+        }
+        EXPECT_EQ(car.loop->counters().reinforcements, n0) << "failsafe " << failsafe;
+        EXPECT_TRUE(std::equal(linkage.begin(), linkage.end(), brain().steer.raw().begin()))
+            << "failsafe " << failsafe;
+    }
+}
+
+}  // namespace
+}  // namespace solar::drive::test
