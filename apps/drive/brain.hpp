@@ -1,12 +1,15 @@
 // The drive app's learning state in one fixed-size object (statically allocated by the
-// program), and its persistence through the board's Storage: load at boot, save atomically,
-// and keep a refused model file aside under another name instead of overwriting it.
+// program), and its persistence through the board's Storage: both models in one file (a pair
+// is loaded whole or not at all), saved atomically, and a file that cannot be used is kept
+// aside under another name or, if it cannot be, never overwritten.
 #pragma once
 
 #include <algorithm>
 #include <array>
 #include <cstddef>
+#include <cstdint>
 #include <cstdio>
+#include <cstring>
 #include <span>
 #include <string_view>
 
@@ -15,14 +18,20 @@
 
 namespace solar::drive {
 
+// The model file: a 16-byte header ("SDRV", u16 version, u16 0, u32 steering model bytes, u32
+// throttle model bytes), then the steering and the throttle model (core/learn model format,
+// each with its own CRC-32).
 inline constexpr std::string_view kModelName = "drive.model";
-inline constexpr std::string_view kSteerModelName = "steer.sqhb";
-inline constexpr std::string_view kThrottleModelName = "throttle.sqhb";
+inline constexpr std::array<char, 4> kPairMagic{'S', 'D', 'R', 'V'};
+inline constexpr std::uint16_t kPairVersion = 1;
+inline constexpr std::size_t kPairHeaderBytes = 16;
 
 struct Brain {
-    static constexpr std::size_t kBufferBytes =
-        std::max(learn::model_bytes<config::kInputs, config::kSteerChannels, config::Scalar>(),
-                 learn::model_bytes<config::kInputs, config::kThrottleChannels, config::Scalar>());
+    static constexpr std::size_t kSteerBytes =
+        learn::model_bytes<config::kInputs, config::kSteerChannels, config::Scalar>();
+    static constexpr std::size_t kThrottleBytes =
+        learn::model_bytes<config::kInputs, config::kThrottleChannels, config::Scalar>();
+    static constexpr std::size_t kBufferBytes = kPairHeaderBytes + kSteerBytes + kThrottleBytes;
 
     config::Features features;
     config::SteerLearner steer;
@@ -31,7 +40,7 @@ struct Brain {
     learn::ModelScratch<config::kInputs, config::kSteerChannels, config::Scalar> steer_scratch;
     learn::ModelScratch<config::kInputs, config::kThrottleChannels, config::Scalar>
         throttle_scratch;
-    std::array<std::byte, kBufferBytes> buffer{};
+    std::array<std::byte, kBufferBytes> buffer{};  // the model file, loaded or being saved
 
     Brain() noexcept { reset(); }
     // An empty model: what a car without a (usable) model file starts with.
@@ -46,9 +55,18 @@ enum class ModelState : std::uint8_t { kLoaded, kAbsent, kRefused, kUnreadable }
 
 struct ModelReport {
     ModelState state = ModelState::kAbsent;
-    learn::LoadError error = learn::LoadError::kOk;  // why it was refused
-    std::array<char, 64> kept_as{};                  // where a refused file was put aside
+    // Why it was refused; kOk in a refused file means this model was sound but its partner
+    // was not (a pair is loaded whole or not at all).
+    learn::LoadError error = learn::LoadError::kOk;
+    std::array<char, 64> kept_as{};  // where a refused file was put aside (empty: it could not be)
     [[nodiscard]] std::string_view kept_name() const noexcept { return kept_as.data(); }
+};
+
+struct PairReport {
+    ModelReport steer, throttle;
+    // False when the file under kModelName could not be read or, refused, not be put aside:
+    // saving would overwrite it, so the car must not save.
+    bool may_save = true;
 };
 
 [[nodiscard]] constexpr std::string_view to_string(ModelState s) noexcept {
@@ -65,31 +83,71 @@ struct ModelReport {
     return "unknown";
 }
 
-// Loads `name` into `learner`. A file that is there but refused (corrupt, another version,
-// other sizes) is renamed to the first free "<name>.rejected-<n>" and the learner is left
-// empty; nothing is ever overwritten.
-template <hal::Storage S, int M, int K, num::Real T>
-ModelReport load_model_file(S& storage, std::string_view name, learn::QHebb<M, K, T>& learner,
-                            learn::ModelScratch<M, K, T>& scratch,
-                            std::span<std::byte> buffer) noexcept {
-    ModelReport r;
+namespace detail {
+inline std::uint32_t get_u32(std::span<const std::byte> b, std::size_t at) noexcept {
+    std::uint32_t v = 0;
+    std::memcpy(&v, b.data() + at, 4);
+    return v;
+}
+// A learner's model from `blob`, refused if its parameters are not the build's (thresholds
+// and rates are the program's, not the file's). The learner is untouched on refusal.
+template <int M, int K, num::Real T>
+learn::LoadError load_checked(learn::QHebb<M, K, T>& learner, std::span<const std::byte> blob,
+                              learn::ModelScratch<M, K, T>& scratch,
+                              const learn::Params& build) noexcept {
+    const learn::ModelInfo info = learn::inspect_model(blob);
+    if (info.status == learn::LoadError::kOk && !(info.params == build))
+        return learn::LoadError::kParamsDiffer;
+    return learn::load_model(learner, blob, scratch);
+}
+}  // namespace detail
+
+// Loads the pair under `name` into the brain. A file that is there but refused (corrupt,
+// another version, other sizes or parameters, either model) is renamed to the first free
+// "<name>.rejected-<n>" and the learners are left empty; nothing is ever overwritten.
+template <hal::Storage S>
+PairReport load_models(S& storage, std::string_view name, Brain& b) noexcept {
+    PairReport r;
     std::size_t size = 0;
-    const hal::Status st = storage.read(name, buffer, size);
+    const hal::Status st = storage.read(name, b.buffer, size);
     if (st == hal::Status::kNotFound) return r;
+    learn::LoadError steer_error = learn::LoadError::kOk, throttle_error = learn::LoadError::kOk;
     if (st == hal::Status::kOk) {
-        r.error =
-            learn::load_model(learner, std::span<const std::byte>(buffer.data(), size), scratch);
-        if (r.error == learn::LoadError::kOk) {
-            r.state = ModelState::kLoaded;
+        const std::span<const std::byte> file(b.buffer.data(), size);
+        if (size < kPairHeaderBytes) {
+            steer_error = learn::LoadError::kTruncated;
+        } else if (std::memcmp(file.data(), kPairMagic.data(), 4) != 0) {
+            steer_error = learn::LoadError::kBadMagic;
+        } else if (std::uint16_t v = 0; std::memcpy(&v, file.data() + 4, 2), v != kPairVersion) {
+            steer_error = learn::LoadError::kBadVersion;
+        } else {
+            const std::size_t ns = detail::get_u32(file, 8), nt = detail::get_u32(file, 12);
+            if (ns > size || nt > size || kPairHeaderBytes + ns + nt != size) {
+                steer_error = learn::LoadError::kTruncated;
+            } else {
+                steer_error = detail::load_checked(b.steer, file.subspan(kPairHeaderBytes, ns),
+                                                   b.steer_scratch, config::learner_params());
+                throttle_error = detail::load_checked(
+                    b.throttle, file.subspan(kPairHeaderBytes + ns, nt), b.throttle_scratch,
+                    config::throttle_params());
+            }
+        }
+        if (steer_error == learn::LoadError::kOk && throttle_error == learn::LoadError::kOk) {
+            r.steer.state = r.throttle.state = ModelState::kLoaded;
             return r;
         }
+        b.reset();  // one of them may have loaded: a pair or nothing
     } else if (st == hal::Status::kOverflow) {
-        r.error = learn::LoadError::kSizeMismatch;  // larger than any model of this build
+        steer_error = learn::LoadError::kSizeMismatch;  // larger than any model of this build
     } else {
-        r.state = ModelState::kUnreadable;  // an I/O error: leave the file where it is
+        r.steer.state = r.throttle.state = ModelState::kUnreadable;  // leave it where it is
+        r.may_save = false;
         return r;
     }
-    r.state = ModelState::kRefused;
+    r.steer.state = r.throttle.state = ModelState::kRefused;
+    r.steer.error = steer_error;
+    r.throttle.error = throttle_error;
+    r.may_save = false;
     for (int n = 1; n < 1000; ++n) {
         std::array<char, 64> aside{};
         std::snprintf(aside.data(), aside.size(), "%.*s.rejected-%d", static_cast<int>(name.size()),
@@ -97,18 +155,29 @@ ModelReport load_model_file(S& storage, std::string_view name, learn::QHebb<M, K
         std::size_t ignored = 0;
         std::array<std::byte, 1> probe{};
         if (storage.read(aside.data(), probe, ignored) != hal::Status::kNotFound) continue;
-        if (storage.rename(name, aside.data()) == hal::Status::kOk) r.kept_as = aside;
+        if (storage.rename(name, aside.data()) == hal::Status::kOk) {
+            r.steer.kept_as = r.throttle.kept_as = aside;
+            r.may_save = true;
+        }
         break;
     }
     return r;
 }
 
-template <hal::Storage S, int M, int K, num::Real T>
-hal::Status save_model_file(S& storage, std::string_view name, const learn::QHebb<M, K, T>& learner,
-                            std::span<std::byte> buffer) noexcept {
-    const std::size_t n = learn::save_model(learner, buffer);
-    if (n == 0) return hal::Status::kOverflow;
-    return storage.write(name, std::span<const std::byte>(buffer.data(), n));
+// Writes the pair file into the brain's buffer; returns its size (0 if it does not fit).
+inline std::size_t serialise_models(Brain& b) noexcept {
+    const std::span<std::byte> out(b.buffer);
+    const std::size_t ns = learn::save_model(b.steer, out.subspan(kPairHeaderBytes));
+    if (ns == 0) return 0;
+    const std::size_t nt = learn::save_model(b.throttle, out.subspan(kPairHeaderBytes + ns));
+    if (nt == 0) return 0;
+    std::memset(out.data(), 0, kPairHeaderBytes);
+    std::memcpy(out.data(), kPairMagic.data(), 4);
+    std::memcpy(out.data() + 4, &kPairVersion, 2);
+    const auto ns32 = static_cast<std::uint32_t>(ns), nt32 = static_cast<std::uint32_t>(nt);
+    std::memcpy(out.data() + 8, &ns32, 4);
+    std::memcpy(out.data() + 12, &nt32, 4);
+    return kPairHeaderBytes + ns + nt;
 }
 
 }  // namespace solar::drive

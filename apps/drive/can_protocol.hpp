@@ -251,16 +251,39 @@ struct RcBridge {
 
 struct RxCounters {
     std::uint32_t accepted = 0;
-    std::uint32_t unknown_id = 0;   // not an inbound message of the protocol
+    std::uint32_t unknown_id = 0;   // not a message of the protocol
+    std::uint32_t own_id = 0;       // one of the car's own outbound ids, sent by another node
     std::uint32_t bad_length = 0;   // dlc differs from the DBC
-    std::uint32_t bad_counter = 0;  // a command whose counter did not advance by one
+    std::uint32_t bad_counter = 0;  // its counter has not yet advanced twice in a row
     std::uint32_t bad_value = 0;    // an enum signal outside its defined values
     [[nodiscard]] std::uint32_t dropped() const noexcept {
-        return unknown_id + bad_length + bad_counter + bad_value;
+        return unknown_id + own_id + bad_length + bad_counter + bad_value;
     }
 };
 
-// Checks every inbound frame; only frames that pass reach the app.
+// A message's rolling counter. The stream is trusted after two consecutive increments (so the
+// first frames after boot prove only that the sender counts); a frame that breaks the sequence
+// is dropped and the stream must show two increments again (a stray frame is not adopted).
+class CounterCheck {
+public:
+    explicit constexpr CounterCheck(std::uint8_t mask) noexcept : mask_(mask) {}
+    bool in_sequence(std::uint8_t counter) noexcept {
+        const bool next = have_ && counter == ((last_ + 1) & mask_);
+        streak_ = next ? (streak_ < 2 ? streak_ + 1 : 2) : 0;
+        last_ = counter;
+        have_ = true;
+        return streak_ >= 2;
+    }
+
+private:
+    std::uint8_t mask_;
+    std::uint8_t last_ = 0;
+    int streak_ = 0;
+    bool have_ = false;
+};
+
+// Checks every inbound frame; only frames that pass reach the app. A disarm is honoured from
+// any well-formed command frame, whatever its counter (kDisarm: only its disarm may be used).
 class Receiver {
 public:
     enum class Kind : std::uint8_t {
@@ -273,9 +296,13 @@ public:
     };
 
     Kind accept(const hal::CanFrame& f, Command& command) noexcept {
-        const Message* m = find_message(f.id);
-        if (!m || !m->inbound || f.extended) {
+        const Message* m = f.extended ? nullptr : find_message(f.id);
+        if (!m) {
             ++counters_.unknown_id;
+            return Kind::kDropped;
+        }
+        if (!m->inbound) {
+            ++counters_.own_id;
             return Kind::kDropped;
         }
         if (f.dlc != m->dlc) {
@@ -289,16 +316,26 @@ public:
                 ++counters_.bad_value;
                 return Kind::kDropped;
             }
-            if (have_counter_ && c.counter != ((last_counter_ + 1) & 15)) {
+            const bool trusted = commands_.in_sequence(c.counter);
+            command = c;
+            if (!trusted) {
+                if (c.arm == ArmRequest::kDisarm || c.mode == ModeRequest::kDisarmed) {
+                    ++counters_.accepted;
+                    return Kind::kDisarm;
+                }
                 ++counters_.bad_counter;
-                last_counter_ = c.counter;  // resynchronise on the next one
                 return Kind::kDropped;
             }
-            have_counter_ = true;
-            last_counter_ = c.counter;
-            command = c;
             ++counters_.accepted;
             return Kind::kCommand;
+        }
+        if (f.id == kIdHeartbeat && !heartbeats_.in_sequence(f.data[0])) {
+            ++counters_.bad_counter;
+            return Kind::kDropped;
+        }
+        if (f.id == kIdRcBridgeB && !bridge_.in_sequence(f.data[7])) {
+            ++counters_.bad_counter;
+            return Kind::kDropped;
         }
         ++counters_.accepted;
         if (f.id == kIdHeartbeat) return Kind::kHeartbeat;
@@ -308,8 +345,7 @@ public:
 
 private:
     RxCounters counters_{};
-    std::uint8_t last_counter_ = 0;
-    bool have_counter_ = false;
+    CounterCheck commands_{15}, heartbeats_{255}, bridge_{255};
 };
 
 // One candump -L line: "(1700000000.123456) can0 100#0102030405060708\n". `out` needs

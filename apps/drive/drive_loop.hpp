@@ -1,7 +1,8 @@
 // The road follower's control loop, written once for any board: camera frame -> features ->
 // qHebb prediction (route prior, local regression, self-assessment) -> mode and safety rules
 // -> clamped, rate-limited servo outputs; lessons from the person's sticks; CAN commands in,
-// telemetry out; the model saved periodically and on disarm. No heap, no exceptions.
+// telemetry out; the model saved periodically and on disarm without waiting for the medium.
+// No heap, no exceptions. The safety model is tabled in apps/drive/README.md.
 #pragma once
 
 #include <algorithm>
@@ -32,6 +33,9 @@ struct Settings {
     double cautious_throttle = 0.6;    // throttle factor while supervision is needed
     int low_confidence_frames = 3;     // consecutive unsure frames that raise the flag
     int confident_frames = 10;         // consecutive sure frames that clear it
+    // Lost (the view does not match what it learned, or nothing to steer by) this long in auto:
+    // the car stops (neutral) until it recognises the road again or the person takes over.
+    // Low coherence alone (two known hypotheses, as at a fork) only slows it and asks.
     hal::StampNs unsure_stop_ns = hal::kNsPerS;
     hal::StampNs save_period_ns = 30 * hal::kNsPerS;  // while armed and learning
     double prior_softness = 0.15;  // of the route prior's side preference (stick units)
@@ -64,19 +68,24 @@ struct StepRecord {
     can::RoutePrior route = can::RoutePrior::kNone;
     bool needs_supervision = false;
     bool self_reinforced = false;  // the car's own steering was learned from (Settings)
-    bool saved = false;
+    bool lost = false;         // in a run of frames with match < match_low or no prediction
+    bool unsure_stop = false;  // stopped: lost for Settings::unsure_stop_ns
+    bool saved = false;            // a save of the models completed in this step
 };
 
 struct LoopCounters {
     std::uint64_t steps = 0, frames = 0, lessons = 0, rejected_lessons = 0, reinforcements = 0;
     std::uint64_t self_reinforcements = 0;
-    std::uint64_t saves = 0, save_failures = 0, can_tx_failures = 0, can_rx_frames = 0;
-    std::uint64_t rc_bridge_frames = 0, can_echoes = 0;
+    std::uint64_t saves = 0, save_failures = 0, saves_blocked = 0;
+    std::uint64_t can_tx_failures = 0, can_tx_refused = 0, can_rx_frames = 0;
+    std::uint64_t rc_bridge_frames = 0, servo_write_failures = 0, late_camera_waits = 0;
 };
 
 struct BootReport {
     ModelReport steer, throttle;
-    std::string_view refused;
+    bool may_save = true;       // false: the model file could not be read or put aside
+    std::string_view refused;   // why the car will not arm (a bad configuration); empty: it may
+    [[nodiscard]] bool ok() const noexcept { return refused.empty(); }
 };
 
 // `Devices` is the board's bundle of device objects (camera, servo, rc, can, clock, storage,
@@ -84,7 +93,11 @@ struct BootReport {
 template <hal::Board B, class Devices = typename B::Devices>
 class DriveLoop {
 public:
-    static constexpr std::size_t kMaxCanPerStep = 16;
+    // A saturated 1 Mbit/s bus brings ~9,000 frames a second: a step reads them all (at 10 fps
+    // too), so a disarm behind a flood is never left for a later step. Logs keep the first 32.
+    static constexpr std::size_t kMaxCanPerStep = 1024;
+    static constexpr std::size_t kLoggedCan = 32;
+    static constexpr std::array<std::uint32_t, 2> kTxIds{can::kIdTelemetry, can::kIdStatus};
 
     DriveLoop(Devices& d, Brain& brain, const Settings& s) noexcept
         : d_(d),
@@ -94,20 +107,26 @@ public:
           steer_enc_(config::SteerLayout(config::kSteerLo, config::kSteerHi)),
           throttle_enc_(config::ThrottleLayout(config::kThrottleLo, config::kThrottleHi)) {}
 
-    // Start-up: the transmit whitelist, the models from storage. No receive filters: every
-    // frame reaches the checked receiver, so unknown ones are counted, not silently filtered.
+    // Start-up: neutral outputs first (a restarted program must not inherit a pulse), the
+    // configuration checked (refused: the car never arms), the transmit whitelist, the models.
+    // No receive filters: every frame reaches the checked receiver, so unknown ones are counted.
     BootReport boot() noexcept {
-        static constexpr std::array<std::uint32_t, 2> kTx{can::kIdTelemetry, can::kIdStatus};
-        (void)d_.can.set_filters({});
-        if constexpr (requires { d_.can.set_tx_whitelist(std::span<const std::uint32_t>{}); })
-            (void)d_.can.set_tx_whitelist(kTx);
+        out_steer_ = out_throttle_ = 0;
+        write_outputs();
         BootReport r;
-        r.steer =
-            load_model_file(d_.storage, kSteerModelName, b_.steer, b_.steer_scratch, b_.buffer);
-        if (r.steer.state != ModelState::kLoaded) b_.steer.reset(config::learner_params());
-        r.throttle = load_model_file(d_.storage, kThrottleModelName, b_.throttle,
-                                     b_.throttle_scratch, b_.buffer);
-        if (r.throttle.state != ModelState::kLoaded) b_.throttle.reset(config::throttle_params());
+        const std::size_t mode_ch = d_.rc.mode_channel();
+        if (const std::string_view e = s_.safety.error(); !e.empty())
+            r.refused = e;
+        else if (mode_ch < 2 || mode_ch >= hal::kRcChannels)
+            r.refused = "the RC mode switch must be on a channel 2-7 (0 and 1 are the sticks)";
+        (void)d_.can.set_filters({});
+        if (d_.can.set_tx_whitelist(kTxIds) != hal::Status::kOk && r.refused.empty())
+            r.refused = "the CAN bus refused the transmit whitelist";
+        refused_ = r.refused;
+        const PairReport models = load_models(d_.storage, kModelName, b_);
+        r.steer = models.steer;
+        r.throttle = models.throttle;
+        r.may_save = may_save_ = models.may_save;
         last_frame_ns_ = d_.clock.now_ns();  // the camera's silence is counted from boot
         last_save_ns_ = last_frame_ns_;
         return r;
@@ -115,9 +134,17 @@ public:
 
     // One step: waits for the next frame (at most one frame period), then decides.
     StepRecord step() noexcept {
-        const hal::StampNs deadline_ns = d_.clock.now_ns() + s_.safety.frame_period_ns;
+        // Wait no longer than a frame period, nor past the moment the camera becomes stale.
+        const hal::StampNs start_ns = d_.clock.now_ns();
+        hal::StampNs deadline_ns = start_ns + s_.safety.frame_period_ns;
+        const hal::StampNs stale_ns = last_frame_ns_ + s_.safety.camera_timeout_ns + 1;
+        if (stale_ns > start_ns && stale_ns < deadline_ns) deadline_ns = stale_ns;
         frame_ = d_.camera.wait_latest(deadline_ns);
         const hal::StampNs t0 = d_.clock.now_ns();
+        // A wait that returns late is computing time lost like any other (an overrun). Time
+        // moves in steps on some boards: a few milliseconds late is not yet late.
+        const hal::StampNs late_ns = t0 - deadline_ns > 0 ? t0 - deadline_ns : 0;
+        if (late_ns > s_.safety.loop_budget_ns / 4) ++counters_.late_camera_waits;
         d_.watchdog.kick();
         StepRecord r;
         r.stamp_ns = t0;
@@ -133,15 +160,18 @@ public:
         const hal::RcSample rc = d_.rc.latest();
         in.stick_steer = s_.rc_steer.to_normalised(rc.pulse[0]);
         in.stick_throttle = s_.rc_throttle.to_normalised(rc.pulse[1]);
-        const std::size_t mode_ch = d_.rc.mode_channel();
-        in.mode_switch = switch_position(rc.pulse[mode_ch < rc.pulse.size() ? mode_ch : 0]);
+        const std::size_t mode_ch = d_.rc.mode_channel();  // checked at boot
+        in.mode_switch = mode_ch < rc.pulse.size() ? switch_position(rc.pulse[mode_ch])
+                                                   : SwitchPosition::kLow;
         in.rc_valid = rc.valid;
         in.rc_stamp_ns = rc.stamp_ns;
         in.frame_stamp_ns = last_frame_ns_;
         in.last_step_ns = last_step_ns_;
+        in.servo_fault = servo_fault_;
         receive_can(in, t0);
         if (in.command) {
             route_ = in.command->route;
+            // Fail closed: every command carries the host's limit, 0 stands the car still.
             speed_limit_mps_ = in.command->speed_limit_mps;
         }
         r.route = route_;
@@ -149,13 +179,17 @@ public:
         r.stick_throttle = static_cast<float>(in.stick_throttle);
 
         const bool was_armed = modes_.armed();
-        r.mode = modes_.step(in);
+        if (refused_.empty()) r.mode = modes_.step(in);  // a refused car never arms
         r.cause = modes_.cause();
-        const Authority a = modes_.authority(in);
+        Authority a = refused_.empty() ? modes_.authority(in) : Authority{};
 
         const bool features_ok = frame_ && b_.features.compute(view(*frame_), s_.roi_top_row);
         if (features_ok) predict(r);
-        update_confidence(r);
+        update_confidence(r, t0);
+        if (a.learner_steers && lost_ && t0 - lost_since_ns_ >= s_.unsure_stop_ns) {
+            a.neutral = true;  // lost too long: stop and wait for the person or for the road
+            r.unsure_stop = true;
+        }
 
         // Outputs.
         double steer = 0, throttle = 0;
@@ -169,16 +203,17 @@ public:
             else if (a.learner_throttles && r.predicted)
                 throttle = static_cast<double>(r.pred_throttle) *
                            (r.needs_supervision ? s_.cautious_throttle : 1.0);
-            if (a.learner_throttles && speed_limit_mps_ > 0)
-                throttle = std::min(throttle, speed_limit_mps_ / s_.max_speed_mps);
+            if (a.learner_throttles && speed_limit_mps_)
+                throttle = std::min(throttle, *speed_limit_mps_ / s_.max_speed_mps);
             if (a.learner_steers && !r.predicted) throttle = 0;  // nothing to steer by: stop
         }
         apply_outputs(steer, throttle, a.neutral, t0, r);
 
         // Learning: the person's own commands are the lesson.
         if (a.lesson && features_ok) learn(in, r);
-        if (in.command && in.command->feedback != can::Feedback::kNone && features_ok &&
-            r.predicted) {
+        // Feedback judges what the car did: only while it drove itself.
+        if (in.command && in.command->feedback != can::Feedback::kNone && a.learner_steers &&
+            !a.neutral && features_ok && r.predicted) {
             const auto act = learn::output_from<config::Scalar, config::kSteerChannels>(
                 steer_enc_.encode(static_cast<float>(r.out_steer)));
             if (b_.steer.reinforce(b_.features.input, act,
@@ -191,33 +226,33 @@ public:
             r.predicted && !r.needs_supervision)
             self_reinforce(r);
 
-        // Persistence: periodically while armed, and when the car is disarmed.
-        const bool disarmed_now = was_armed && !modes_.armed();
-        if (dirty_ && (disarmed_now || (modes_.armed() && t0 - last_save_ns_ >= s_.save_period_ns)))
-            r.saved = save(t0);
+        // Persistence: periodically while armed, and when the car is disarmed. The write is
+        // started here and completes in the background (Storage::begin_write).
+        if (was_armed && !modes_.armed()) save_wanted_ = true;
+        if (modes_.armed() && t0 - last_save_ns_ >= s_.save_period_ns) save_wanted_ = true;
+        if (saving_) r.saved = poll_save();
+        if (save_wanted_ && dirty_ && !saving_) {
+            save_wanted_ = false;
+            if (begin_save(t0)) r.saved = poll_save();
+        }
 
         send_telemetry(r);
         const hal::StampNs t1 = d_.clock.now_ns();
-        last_step_ns_ = t1 - t0;
+        last_step_ns_ = t1 - t0 + late_ns;
         r.step_ns = last_step_ns_;
         ++counters_.steps;
         return r;
     }
 
-    // Saves both models now (e.g. at shutdown). True if both were written.
+    // Saves both models now and waits for the medium (at shutdown). True if written.
     bool save(hal::StampNs now_ns) noexcept {
-        last_save_ns_ = now_ns;
-        const bool ok =
-            save_model_file(d_.storage, kSteerModelName, b_.steer, b_.buffer) == hal::Status::kOk &&
-            save_model_file(d_.storage, kThrottleModelName, b_.throttle, b_.buffer) ==
-                hal::Status::kOk;
-        if (ok) {
-            ++counters_.saves;
-            dirty_ = false;
-        } else {
-            ++counters_.save_failures;
+        while (saving_ && !poll_save()) d_.clock.sleep_until(d_.clock.now_ns() + hal::kNsPerMs);
+        if (!begin_save(now_ns)) return false;
+        while (saving_) {
+            if (poll_save()) return true;
+            if (saving_) d_.clock.sleep_until(d_.clock.now_ns() + hal::kNsPerMs);
         }
-        return ok;
+        return false;
     }
 
     [[nodiscard]] const std::optional<hal::Frame>& frame() const noexcept { return frame_; }
@@ -229,7 +264,7 @@ public:
     [[nodiscard]] const Brain& brain() const noexcept { return b_; }
     // CAN frames this step received (accepted or not) and sent, for candump logs.
     [[nodiscard]] std::span<const hal::CanFrame> can_received() const noexcept {
-        return {rx_.data(), n_rx_};
+        return {rx_.data(), n_rx_ < kLoggedCan ? n_rx_ : kLoggedCan};
     }
     [[nodiscard]] std::span<const hal::CanFrame> can_sent() const noexcept {
         return {tx_.data(), n_tx_};
@@ -242,20 +277,25 @@ private:
         return {f.data, f.width, f.height, f.stride_bytes, hal::bytes_per_pixel(f.format)};
     }
 
+    // Every frame waiting (up to kMaxCanPerStep): a disarm from any of them stands, the last
+    // trusted command sets the rest. The bus does not return our own frames (hal::CanBus), so
+    // a frame with our ids is another node's and counted as a fault by the receiver.
     void receive_can(Inputs& in, hal::StampNs now_ns) noexcept {
         n_rx_ = 0;
         hal::CanFrame f;
         while (n_rx_ < kMaxCanPerStep && d_.can.receive(f, 0) == hal::Status::kOk) {
-            if (!f.extended && (f.id == can::kIdTelemetry || f.id == can::kIdStatus)) {
-                ++counters_.can_echoes;  // our own transmission, looped back by the bus
-                continue;
-            }
-            rx_[n_rx_++] = f;
+            if (n_rx_ < kLoggedCan) rx_[n_rx_] = f;
+            ++n_rx_;
             ++counters_.can_rx_frames;
             can::Command c;
             switch (receiver_.accept(f, c)) {
                 case can::Receiver::Kind::kCommand:
                     in.command = c;
+                    if (c.arm == can::ArmRequest::kDisarm || c.mode == can::ModeRequest::kDisarmed)
+                        in.can_disarm = true;
+                    break;
+                case can::Receiver::Kind::kDisarm:
+                    in.can_disarm = true;
                     break;
                 case can::Receiver::Kind::kHeartbeat:
                     in.heartbeat_ns = now_ns;
@@ -264,7 +304,6 @@ private:
                 case can::Receiver::Kind::kRcBridgeB:
                     ++counters_.rc_bridge_frames;  // read by boards whose RC comes over CAN
                     break;
-                case can::Receiver::Kind::kDisarm:
                 case can::Receiver::Kind::kDropped:
                     break;
             }
@@ -297,8 +336,9 @@ private:
         const channels::Mode<config::Scalar>& m = sel.weighted ? *sel.weighted : sel.mode();
         if (prior) u = u.cwiseProduct(*prior);
         r.pred_steer_assoc = m.value;
-        r.pred_steer = std::clamp(b_.regression.refine(m, u, b_.features.thumb, m.value),
-                                  config::kSteerLo, config::kSteerHi);
+        const config::Scalar refined = b_.regression.refine(m, u, b_.features.thumb, m.value);
+        if (!std::isfinite(refined)) return;  // a broken estimate is nothing to steer by: stop
+        r.pred_steer = std::clamp(refined, config::kSteerLo, config::kSteerHi);
         r.evidence = m.evidence;
         r.coherence = m.coherence;
         const auto act = learn::output_from<config::Scalar, config::kSteerChannels>(
@@ -313,10 +353,10 @@ private:
         r.predicted = true;
     }
 
-    void update_confidence(StepRecord& r) noexcept {
+    void update_confidence(StepRecord& r, hal::StampNs now_ns) noexcept {
         const learn::Params& p = b_.steer.params();
-        const bool unsure = !r.predicted || r.match < static_cast<float>(p.match_low) ||
-                            r.coherence < static_cast<float>(p.coherence_low);
+        const bool unrecognised = !r.predicted || r.match < static_cast<float>(p.match_low);
+        const bool unsure = unrecognised || r.coherence < static_cast<float>(p.coherence_low);
         if (unsure) {
             ++unsure_run_, sure_run_ = 0;
             if (unsure_run_ >= s_.low_confidence_frames) needs_supervision_ = true;
@@ -324,33 +364,91 @@ private:
             ++sure_run_, unsure_run_ = 0;
             if (sure_run_ >= s_.confident_frames) needs_supervision_ = false;
         }
+        // A lost episode starts at its first unrecognised frame and ends after as many
+        // recognised ones in a row as clear the flag.
+        if (unrecognised) {
+            if (!lost_) lost_since_ns_ = now_ns;
+            lost_ = true;
+            recognised_run_ = 0;
+        } else if (lost_ && ++recognised_run_ >= s_.confident_frames) {
+            lost_ = false;
+        }
         r.needs_supervision = needs_supervision_;
+        r.lost = lost_;
     }
 
     void apply_outputs(double steer, double throttle, bool neutral, hal::StampNs now_ns,
                        StepRecord& r) noexcept {
-        const double dt_s =
-            last_out_ns_ > 0 ? static_cast<double>(now_ns - last_out_ns_) * 1e-9 : 0.0;
+        // A clock that went backwards gives no time to move in (and no negative interval).
+        const double dt_s = last_out_ns_ > 0 && now_ns > last_out_ns_
+                                ? static_cast<double>(now_ns - last_out_ns_) * 1e-9
+                                : 0.0;
         last_out_ns_ = now_ns;
-        steer = std::clamp(std::isfinite(steer) ? steer : 0.0, -1.0, 1.0);
-        throttle = std::clamp(std::isfinite(throttle) ? throttle : 0.0, -1.0, 1.0);
+        if (!std::isfinite(steer) || !std::isfinite(throttle)) neutral = true;  // stop
+        steer = std::clamp(steer, -1.0, 1.0);
+        throttle = std::clamp(throttle, -1.0, 1.0);
         if (neutral) {
             out_steer_ = 0, out_throttle_ = 0;  // failsafe and disarm are never rate-limited
         } else {
             const double ds = s_.steer_rate_per_s * dt_s;
             out_steer_ = std::clamp(steer, out_steer_ - ds, out_steer_ + ds);
-            out_throttle_ = throttle > out_throttle_
-                                ? std::min(throttle, out_throttle_ + s_.throttle_rise_per_s * dt_s)
-                                : throttle;
+            // Towards zero at once (through zero when reversing); away from it, forward or
+            // reverse, at most throttle_rise_per_s.
+            if (throttle * out_throttle_ < 0) out_throttle_ = 0;
+            const double rise = s_.throttle_rise_per_s * dt_s;
+            if (std::abs(throttle) <= std::abs(out_throttle_))
+                out_throttle_ = throttle;
+            else
+                out_throttle_ = throttle > 0 ? std::min(throttle, out_throttle_ + rise)
+                                             : std::max(throttle, out_throttle_ - rise);
         }
-        (void)d_.servo.write(
-            hal::Channel::kSteering,
-            d_.servo.calibration(hal::Channel::kSteering).from_normalised(out_steer_));
-        (void)d_.servo.write(
-            hal::Channel::kThrottle,
-            d_.servo.calibration(hal::Channel::kThrottle).from_normalised(out_throttle_));
+        write_outputs();
         r.out_steer = static_cast<float>(out_steer_);
         r.out_throttle = static_cast<float>(out_throttle_);
+    }
+
+    // Both channels, every step; a failed write is a failsafe cause on the next step.
+    void write_outputs() noexcept {
+        const hal::Status st = d_.servo.write(
+            hal::Channel::kSteering,
+            d_.servo.calibration(hal::Channel::kSteering).from_normalised(out_steer_));
+        const hal::Status tt = d_.servo.write(
+            hal::Channel::kThrottle,
+            d_.servo.calibration(hal::Channel::kThrottle).from_normalised(out_throttle_));
+        servo_fault_ = st != hal::Status::kOk || tt != hal::Status::kOk;
+        if (servo_fault_) ++counters_.servo_write_failures;
+    }
+
+    // Serialises both models (the snapshot the write carries) and starts writing them.
+    bool begin_save(hal::StampNs now_ns) noexcept {
+        last_save_ns_ = now_ns;
+        if (!may_save_) {
+            ++counters_.saves_blocked;  // the file there could not be read: never overwrite it
+            return false;
+        }
+        const std::size_t n = serialise_models(b_);
+        if (n == 0 || d_.storage.begin_write(kModelName, std::span<const std::byte>(
+                                                             b_.buffer.data(), n)) !=
+                          hal::Status::kOk) {
+            ++counters_.save_failures;
+            return false;
+        }
+        saving_ = true;
+        dirty_ = false;  // lessons from now on make it dirty again
+        return true;
+    }
+    // True when the save in flight completed in good order now.
+    bool poll_save() noexcept {
+        const hal::Status st = d_.storage.poll_write();
+        if (st == hal::Status::kNotReady) return false;
+        saving_ = false;
+        if (st == hal::Status::kOk) {
+            ++counters_.saves;
+            return true;
+        }
+        ++counters_.save_failures;
+        dirty_ = true;
+        return false;
     }
 
     void learn(const Inputs& in, StepRecord& r) noexcept {
@@ -406,9 +504,17 @@ private:
         st.can_dropped = receiver_.counters().dropped();
         for (hal::CanFrame f : {can::pack(t), can::pack(st)}) {
             f.stamp_ns = r.stamp_ns;
-            if (d_.can.send(f) != hal::Status::kOk) ++counters_.can_tx_failures;
+            send(f);
             tx_[n_tx_++] = f;
         }
+    }
+    // The app's own transmit whitelist, whatever the board enforces.
+    void send(const hal::CanFrame& f) noexcept {
+        if (f.extended || std::find(kTxIds.begin(), kTxIds.end(), f.id) == kTxIds.end()) {
+            ++counters_.can_tx_refused;
+            return;
+        }
+        if (d_.can.send(f) != hal::Status::kOk) ++counters_.can_tx_failures;
     }
 
     Devices& d_;
@@ -421,15 +527,21 @@ private:
     std::optional<hal::Frame> frame_;
     LoopCounters counters_;
     can::RoutePrior route_ = can::RoutePrior::kNone;
-    double speed_limit_mps_ = 0;
+    std::optional<double> speed_limit_mps_;  // the host's last limit; none before any command
     hal::StampNs last_frame_ns_ = 0, last_step_ns_ = 0, last_save_ns_ = 0;
     hal::StampNs last_out_ns_ = 0;
     double out_steer_ = 0, out_throttle_ = 0;
     int unsure_run_ = 0, sure_run_ = 0;
     bool needs_supervision_ = false;
+    bool lost_ = false;
+    int recognised_run_ = 0;
+    hal::StampNs lost_since_ns_ = 0;
     bool dirty_ = false;
+    bool saving_ = false, save_wanted_ = false, may_save_ = true;
+    bool servo_fault_ = false;
+    std::string_view refused_;
     std::uint8_t tlm_counter_ = 0;
-    std::array<hal::CanFrame, kMaxCanPerStep> rx_{};
+    std::array<hal::CanFrame, kLoggedCan> rx_{};
     std::array<hal::CanFrame, 2> tx_{};
     std::size_t n_rx_ = 0, n_tx_ = 0;
 };

@@ -50,14 +50,26 @@ enum class FailsafeCause : std::uint8_t {
 
 struct SafetyConfig {
     hal::StampNs frame_period_ns = 33'333'333;
-    int max_missing_frames = 3;                        // more missing than this: stale camera
+    hal::StampNs camera_timeout_ns = 150 * hal::kNsPerMs;  // no new frame this long: stale
     hal::StampNs rc_timeout_ns = 100 * hal::kNsPerMs;  // no fresh RC sample for this long: lost
-    hal::StampNs camera_timeout_ns = 150 * hal::kNsPerMs;
-    hal::StampNs heartbeat_timeout_ns = 0;             // 0: no CAN heartbeat required
+    // The host's heartbeats may be this far apart. They are required while the car is armed
+    // by a CAN command (and to accept one), or always when `heartbeat_required`.
+    hal::StampNs heartbeat_timeout_ns = 250 * hal::kNsPerMs;
     bool heartbeat_required = false;
     hal::StampNs loop_budget_ns = 50 * hal::kNsPerMs;  // a step longer than this is an overrun
     double stick_dead_band = 0.08;                     // normalised stick travel
     hal::StampNs override_release_ns = 300 * hal::kNsPerMs;  // sticks centred this long: hand back
+
+    // Why the configuration cannot be driven with (empty: it can).
+    [[nodiscard]] constexpr std::string_view error() const noexcept {
+        if (frame_period_ns <= 0) return "the frame period must be positive";
+        if (camera_timeout_ns < frame_period_ns + frame_period_ns / 4)
+            return "the camera timeout must be at least 1.25 frame periods";
+        if (rc_timeout_ns <= 0 || heartbeat_timeout_ns <= 0 || loop_budget_ns <= 0)
+            return "the RC, heartbeat and loop timeouts must be positive";
+        if (!(stick_dead_band > 0 && stick_dead_band < 1)) return "the dead band must be in (0, 1)";
+        return {};
+    }
 };
 
 // The RC mode switch: low = disarmed, middle = teach, high = auto.
@@ -75,9 +87,11 @@ struct Inputs {
     bool rc_valid = false;
     hal::StampNs rc_stamp_ns = 0;
     hal::StampNs frame_stamp_ns = 0;           // the latest camera frame
-    std::optional<can::Command> command;       // a CAN command that passed the receiver
+    std::optional<can::Command> command;       // the last CAN command that passed the receiver
+    bool can_disarm = false;                   // any frame this step carried a disarm
     std::optional<hal::StampNs> heartbeat_ns;  // when a heartbeat arrived this step
     hal::StampNs last_step_ns = 0;             // how long the previous loop step took
+    bool servo_fault = false;                  // a servo write failed in the previous step
 };
 
 // Who commands what in the current mode.
@@ -90,36 +104,55 @@ struct Authority {
     bool neutral = true;  // outputs neutral: steering centred, throttle zero
 };
 
+// The switch is a level, read every step: low is disarmed whatever CAN says; middle teaches and
+// high drives (in the flavour the host chose), but only after it was seen low since boot or the
+// last failsafe. The host may disarm at any time (which holds until the switch goes low or the
+// host arms again); it may arm only inside what the switch allows and while its heartbeats come.
 class ModeMachine {
 public:
     explicit ModeMachine(SafetyConfig cfg = {}) noexcept : cfg_(cfg) {}
 
     Mode step(const Inputs& in) noexcept {
-        if (in.heartbeat_ns) last_heartbeat_ns_ = *in.heartbeat_ns;
+        if (in.heartbeat_ns) {
+            last_heartbeat_ns_ = *in.heartbeat_ns;
+            have_heartbeat_ = true;
+        }
         if (!started_) {
             started_ = true;
-            last_heartbeat_ns_ = in.now_ns;  // the heartbeat clock starts at boot
+            boot_ns_ = in.now_ns;  // a required heartbeat is first due a timeout after boot
         }
         cause_ = failsafe_cause(in);
-        if (cause_ != FailsafeCause::kNone || mode_ == Mode::kFailsafe) {
-            // The switch is watched here too, so leaving failsafe needs a real move.
-            last_switch_ = in.mode_switch;
-            started_switch_ = true;
-        }
         if (cause_ != FailsafeCause::kNone) {
             if (mode_ != Mode::kDisarmed) mode_ = Mode::kFailsafe;
-            switch_seen_low_ = false;  // re-arming needs a deliberate move through "disarmed"
+            permit_ = false;  // re-arming needs a deliberate move through "disarmed"
+            can_armed_ = false;
             return mode_;
         }
-        if (mode_ == Mode::kFailsafe) {
-            // Causes cleared: stay neutral until the person disarms (switch low or CAN disarm).
-            if (in.mode_switch == SwitchPosition::kLow || disarm_requested(in))
-                mode_ = Mode::kDisarmed;
-            if (in.mode_switch == SwitchPosition::kLow) switch_seen_low_ = true;
+        if (in.command) choose_flavour(*in.command);
+        if (in.mode_switch == SwitchPosition::kLow) {
+            mode_ = Mode::kDisarmed;
+            permit_ = true;
+            hold_ = false;
+            can_armed_ = false;
             return mode_;
         }
-        apply_switch(in);
-        apply_command(in);
+        if (disarm_requested(in)) {
+            mode_ = Mode::kDisarmed;
+            hold_ = true;
+            can_armed_ = false;
+            return mode_;
+        }
+        if (mode_ == Mode::kFailsafe) return mode_;  // causes cleared: neutral until switch low
+        if (in.command && in.command->arm == can::ArmRequest::kArm) apply_arm(in.now_ns);
+        if (!permit_ || hold_) {
+            mode_ = Mode::kDisarmed;
+            return mode_;
+        }
+        if (in.mode_switch == SwitchPosition::kMiddle) {
+            mode_ = Mode::kTeach;
+        } else if (mode_ != Mode::kOverride) {
+            mode_ = auto_mode_;
+        }
         apply_override(in);
         return mode_;
     }
@@ -129,6 +162,7 @@ public:
     [[nodiscard]] bool armed() const noexcept {
         return mode_ != Mode::kDisarmed && mode_ != Mode::kFailsafe;
     }
+    [[nodiscard]] std::uint32_t refused_arms() const noexcept { return refused_arms_; }
 
     [[nodiscard]] Authority authority(const Inputs& in) const noexcept {
         Authority a;
@@ -153,55 +187,44 @@ public:
     }
 
 private:
+    [[nodiscard]] bool host_alive(hal::StampNs now_ns) const noexcept {
+        return have_heartbeat_ && now_ns - last_heartbeat_ns_ <= cfg_.heartbeat_timeout_ns;
+    }
     [[nodiscard]] FailsafeCause failsafe_cause(const Inputs& in) const noexcept {
-        const hal::StampNs stale_after = (cfg_.max_missing_frames + 1) * cfg_.frame_period_ns;
-        if (in.now_ns - in.frame_stamp_ns > stale_after) return FailsafeCause::kStaleCamera;
+        if (in.now_ns - in.frame_stamp_ns > cfg_.camera_timeout_ns)
+            return FailsafeCause::kStaleCamera;
         if (!in.rc_valid || in.now_ns - in.rc_stamp_ns > cfg_.rc_timeout_ns)
             return FailsafeCause::kRcLost;
-        if (cfg_.heartbeat_timeout_ns > 0 &&
-            in.now_ns - last_heartbeat_ns_ > cfg_.heartbeat_timeout_ns)
+        if (cfg_.heartbeat_required) {
+            const hal::StampNs since = have_heartbeat_ ? last_heartbeat_ns_ : boot_ns_;
+            if (in.now_ns - since > cfg_.heartbeat_timeout_ns) return FailsafeCause::kHeartbeatLost;
+        } else if (can_armed_ && !host_alive(in.now_ns)) {
             return FailsafeCause::kHeartbeatLost;
+        }
         if (in.last_step_ns > cfg_.loop_budget_ns) return FailsafeCause::kLoopOverrun;
+        if (in.servo_fault) return FailsafeCause::kServoFault;
         return FailsafeCause::kNone;
     }
     [[nodiscard]] static bool disarm_requested(const Inputs& in) noexcept {
-        return in.command && (in.command->arm == can::ArmRequest::kDisarm ||
-                              in.command->mode == can::ModeRequest::kDisarmed);
+        return in.can_disarm ||
+               (in.command && (in.command->arm == can::ArmRequest::kDisarm ||
+                               in.command->mode == can::ModeRequest::kDisarmed));
     }
-    void apply_switch(const Inputs& in) noexcept {
-        if (in.mode_switch == last_switch_ && started_switch_) return;
-        started_switch_ = true;
-        last_switch_ = in.mode_switch;
-        switch (in.mode_switch) {
-            case SwitchPosition::kLow:
-                mode_ = Mode::kDisarmed;
-                switch_seen_low_ = true;
-                break;
-            case SwitchPosition::kMiddle:
-                if (switch_seen_low_) mode_ = Mode::kTeach;
-                break;
-            case SwitchPosition::kHigh:
-                if (switch_seen_low_) mode_ = auto_mode_;
-                break;
-        }
-    }
-    void apply_command(const Inputs& in) noexcept {
-        if (!in.command) return;
-        const can::Command& c = *in.command;
-        if (disarm_requested(in)) {
-            mode_ = Mode::kDisarmed;
-            return;
-        }
+    // The host chooses the auto flavour (teach or auto is the switch's to say) ...
+    void choose_flavour(const can::Command& c) noexcept {
         if (c.mode == can::ModeRequest::kAutoSteer) auto_mode_ = Mode::kAutoSteer;
         if (c.mode == can::ModeRequest::kAutoFull) auto_mode_ = Mode::kAutoFull;
-        const bool arm = c.arm == can::ArmRequest::kArm || armed();
-        if (!arm) return;
-        if (c.mode == can::ModeRequest::kTeach)
-            mode_ = Mode::kTeach;
-        else if (c.mode == can::ModeRequest::kAutoSteer || c.mode == can::ModeRequest::kAutoFull)
-            mode_ = auto_mode_;
-        else if (c.arm == can::ArmRequest::kArm && mode_ == Mode::kDisarmed)
-            mode_ = Mode::kTeach;
+        if (mode_ == Mode::kOverride) resume_ = auto_mode_;
+    }
+    // ... and may release its own hold, inside what the switch allows, while it is alive.
+    void apply_arm(hal::StampNs now_ns) noexcept {
+        if (!hold_) return;
+        if (!permit_ || !host_alive(now_ns)) {
+            ++refused_arms_;
+            return;
+        }
+        hold_ = false;
+        can_armed_ = true;
     }
     void apply_override(const Inputs& in) noexcept {
         const bool sticks =
@@ -228,12 +251,14 @@ private:
     Mode auto_mode_ = Mode::kAutoFull;
     Mode resume_ = Mode::kAutoFull;
     FailsafeCause cause_ = FailsafeCause::kNone;
-    SwitchPosition last_switch_ = SwitchPosition::kLow;
-    bool started_switch_ = false;
-    bool switch_seen_low_ = false;  // arming by switch needs it to have been at "disarmed"
+    bool permit_ = false;     // the switch was seen low since boot or the last failsafe
+    bool hold_ = false;       // disarmed by the host, until the switch goes low or it arms
+    bool can_armed_ = false;  // armed by the host: its heartbeats are required
     bool started_ = false;
-    hal::StampNs last_heartbeat_ns_ = 0;
+    bool have_heartbeat_ = false;
+    hal::StampNs boot_ns_ = 0, last_heartbeat_ns_ = 0;
     hal::StampNs centred_since_ns_ = -1;
+    std::uint32_t refused_arms_ = 0;
 };
 
 }  // namespace solar::drive

@@ -34,7 +34,7 @@ CanFrame frame(std::uint32_t id, std::uint8_t dlc = 2) {
 }
 
 TEST(CanLoopback, DeliversThroughFiltersAndCountsWhatItDrops) {
-    CanLoopback<4> bus;
+    CanLoopback<4> bus(true);  // a node that hears its own frames
     const std::array<CanFilter, 1> only_0x100{CanFilter{0x100, 0x7F0}};
     ASSERT_EQ(bus.set_filters(only_0x100), Status::kOk);
     EXPECT_EQ(bus.send(frame(0x101)), Status::kOk);

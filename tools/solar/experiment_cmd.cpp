@@ -644,6 +644,8 @@ int run_model_info(const std::string& path, bool as_json) {
                     "NaN or infinite");
             case ln::LoadError::kSizeMismatch:
                 return std::string("size mismatch");
+            case ln::LoadError::kParamsDiffer:
+                return std::string("parameters differ from the program's");
         }
         return std::string("unknown");
     }();

@@ -84,8 +84,7 @@ SessionResult run_session(const SessionOptions& o, Brain& brain, const StepHook&
         return res;
     }
     if (o.fresh_model) {
-        for (const std::string_view n : {kSteerModelName, kThrottleModelName})
-            std::filesystem::remove(std::filesystem::path(o.storage_dir) / std::string(n), ec);
+        std::filesystem::remove(std::filesystem::path(o.storage_dir) / std::string(kModelName), ec);
         brain.reset();
     }
     auto dev = std::make_unique<Devices>(std::move(*sc), o.storage_dir, true);
@@ -94,6 +93,10 @@ SessionResult run_session(const SessionOptions& o, Brain& brain, const StepHook&
     settings.self_reinforce_rate = o.self_reinforce_rate;
     auto loop = std::make_unique<Loop>(*dev, brain, settings);
     res.boot = loop->boot();
+    if (!res.boot.ok()) {
+        res.error = "the car refuses to arm: " + std::string(res.boot.refused);
+        return res;
+    }
     std::unique_ptr<log::Writer> rec;
     if (!o.record.empty()) {
         rec = std::make_unique<log::Writer>();
@@ -131,6 +134,7 @@ SessionResult run_session(const SessionOptions& o, Brain& brain, const StepHook&
         // a branch, the route plan's branch for it, otherwise no route prior.
         if (o.route_priors && !route.empty() && step % 3 == 0) {
             can::Command c;
+            c.speed_limit_mps = sim.scenario().car.max_speed_mps;  // every command has its limit
             if (sim.near_fork(kPriorLeadM))
                 c.route = prior_of(route[sim.forks_passed() % route.size()]);
             c.counter = nav_counter++ & 15;

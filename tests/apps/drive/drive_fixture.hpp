@@ -63,6 +63,34 @@ struct Car {
     StepRecord last;
 };
 
+// The host computer on the bus: commands with an advancing counter, heartbeats likewise.
+struct Host {
+    std::uint8_t cmd_counter = 0, hb_counter = 0;
+    double speed_limit_mps = 5.0;
+    hal::CanFrame command(can::Command c) {
+        c.counter = cmd_counter++ & 15;
+        return can::pack(c);
+    }
+    hal::CanFrame keep() {
+        can::Command c;
+        c.speed_limit_mps = speed_limit_mps;
+        return command(c);
+    }
+    hal::CanFrame heartbeat() {
+        hal::CanFrame f = can::frame_for(can::kIdHeartbeat);
+        f.data[0] = hb_counter++;
+        return f;
+    }
+    // A few commands, one per step, so the receiver trusts the counter.
+    template <class C>
+    void sync(C& car) {
+        for (int i = 0; i < 3; ++i) {
+            car.dev->can.inject(keep());
+            car.step();
+        }
+    }
+};
+
 // Teaches `seconds` on the loop, disarms over CAN (which saves) and returns the folder.
 inline std::string taught_storage(const std::string& tag, double seconds) {
     const std::string dir = temp_dir(tag);

@@ -29,6 +29,7 @@ struct Faults {
     bool steering_write_fails = false;
     std::size_t mode_channel = 2;
     std::optional<int> throttle_stick_us;  // the person's throttle stick, replacing the teacher's
+    std::optional<int> mode_switch_us;     // ... and the mode switch
     bool whitelist_fails = false;
 };
 
@@ -92,6 +93,8 @@ public:
     [[nodiscard]] hal::RcSample latest() noexcept {
         hal::RcSample s = sim_.rc();
         if (f_.throttle_stick_us) s.pulse[1] = hal::PulseUs{*f_.throttle_stick_us};
+        if (f_.mode_switch_us && f_.mode_channel < s.pulse.size())
+            s.pulse[f_.mode_channel] = hal::PulseUs{*f_.mode_switch_us};
         return s;
     }
     [[nodiscard]] std::size_t mode_channel() const noexcept { return f_.mode_channel; }
@@ -217,7 +220,7 @@ struct HarshCar {
             solar::host_sim::load_scenario(solar::host_sim::resolve_scenario(scenario), error);
         EXPECT_TRUE(sc) << error;
         sc->teacher.hand_over_s = hand_over_s;
-        sc->duration_s = 200;
+        sc->duration_s = 400;
         sc->camera.fps = fps;
         dev = std::make_unique<HarshBoard::Devices>(std::move(*sc), storage, faults);
         settings = dh::settings_for(dev->sim);

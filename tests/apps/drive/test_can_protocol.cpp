@@ -183,7 +183,8 @@ TEST(CanReceiver, UnknownIdsWrongLengthsAndSkippedCountersAreCountedAndDropped) 
     const RxCounters& n = rx.counters();
     EXPECT_EQ(n.accepted, 18u + 1u + 1u + 3u + 1u);
     EXPECT_EQ(n.bad_counter, 2u + 2u + 2u + 2u);  // command start and skip, heartbeat, bridge
-    EXPECT_EQ(n.unknown_id, 2u);
+    EXPECT_EQ(n.unknown_id, 1u);
+    EXPECT_EQ(n.own_id, 1u);
     EXPECT_EQ(n.bad_length, 1u);
     EXPECT_EQ(n.bad_value, 1u);
     EXPECT_EQ(n.dropped(), 12u);

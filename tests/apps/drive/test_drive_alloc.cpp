@@ -1,7 +1,7 @@
 // Zero heap allocations across 10^4 steps of the drive loop after start-up: teaching, the
 // hand-over, autonomous driving and the safety driver's overrides, CAN commands with every
-// route prior, speed limits and feedback, a failsafe and re-arming over CAN, telemetry, drive
-// log recording and periodic model saves; with Eigen's own malloc check switched on as well
+// route prior, speed limits and feedback, a failsafe, a CAN disarm and re-arming through the
+// switch, telemetry, drive log recording and periodic model saves; with Eigen's own malloc check switched on as well
 // (it asserts only where eigen_assert is compiled in: the host-asan Debug build).
 #include <gtest/gtest.h>
 
@@ -10,14 +10,14 @@
 
 #include "alloc_counter.hpp"
 #include "drive/drive_log.hpp"
-#include "drive_fixture.hpp"
+#include "harsh_board.hpp"
 
 namespace solar::drive::test {
 namespace {
 
 TEST(DriveLoopAlloc, NoAllocationOverTenThousandSteps) {
     // Handed over early (20 s of teaching), so the safety driver overrides now and then.
-    Car car("loop", 20, 500);
+    HarshCar car("loop", {}, 20);
     const std::string dir = temp_dir("alloc");
     log::Writer rec;
     const auto& cam = car.dev->sim.scenario().camera;
@@ -36,7 +36,7 @@ TEST(DriveLoopAlloc, NoAllocationOverTenThousandSteps) {
         if (i % 3 == 0) {
             can::Command c;
             c.route = kRoutes[(i / 300) % 4];
-            c.speed_limit_mps = i % 1000 < 500 ? 0 : 1.0;
+            c.speed_limit_mps = i % 1000 < 500 ? 5.0 : (i % 1000 < 900 ? 1.0 : 0.0);
             if (i % 90 == 0) c.feedback = i % 180 == 0 ? can::Feedback::kGood : can::Feedback::kBad;
             if (i == 6030) c.arm = can::ArmRequest::kDisarm;  // leave the failsafe
             if (i == 6102) c.arm = can::ArmRequest::kArm, c.mode = can::ModeRequest::kAutoFull;
@@ -45,6 +45,8 @@ TEST(DriveLoopAlloc, NoAllocationOverTenThousandSteps) {
         }
         if (i == 6000) car.dev->sim.set_camera_stalled(true);  // a dead camera: failsafe
         if (i == 6010) car.dev->sim.set_camera_stalled(false);
+        if (i == 6050) car.faults.mode_switch_us = 1000;  // the person re-arms: low, then auto
+        if (i == 6060) car.faults.mode_switch_us.reset();
         solar::test::AllocationScope scope;
         Eigen::internal::set_is_malloc_allowed(false);
         const StepRecord r = car.loop->step();

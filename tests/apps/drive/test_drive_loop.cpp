@@ -56,8 +56,8 @@ TEST(DriveLoop, StaleCameraFailsafeWithin100ms) {
     ASSERT_EQ(car.last.mode, Mode::kTeach);
     const hal::StampNs last_frame = car.dev->sim.frame_stamp_ns();
     car.dev->sim.set_camera_stalled(true);
-    // More than 3 frames missing: detectable once the 4th is overdue.
-    const hal::StampNs detectable = last_frame + 4 * car.dev->sim.frame_period_ns();
+    // Detectable once the camera timeout has passed since the last frame.
+    const hal::StampNs detectable = last_frame + car.settings.safety.camera_timeout_ns;
     const hal::StampNs dt = time_to_failsafe(car, detectable, FailsafeCause::kStaleCamera);
     EXPECT_GE(dt, 0);
     EXPECT_LE(dt, 100 * kMs);
@@ -95,6 +95,7 @@ TEST(DriveLoop, AFrozenReceiverFailsafesWithin100msOfTheTimeout) {
 TEST(DriveLoop, MissingHeartbeatFailsafeWithin100ms) {
     SafetyConfig safety;
     safety.heartbeat_timeout_ns = 200 * kMs;
+    safety.heartbeat_required = true;
     Car car("loop", 1e9, 120, safety);
     std::uint8_t n = 0;
     while (car.dev->sim.now_s() < 3) {  // a heartbeat every 50 ms keeps it going
@@ -183,16 +184,17 @@ TEST(DriveLoop, ARoutePriorLeansTheSteeringAndTheSpeedLimitCapsTheThrottle) {
     // data's mode (left = +1), and a speed limit must cap the learner's throttle.
     Car car("loop", 30, 120);
     car.run_until(31);
-    std::uint8_t counter = 0;
+    Host host;
+    host.speed_limit_mps = 0.6;
+    host.sync(car);
     for (const auto& [route, sign] :
          {std::pair{can::RoutePrior::kLeft, 1.f}, std::pair{can::RoutePrior::kRight, -1.f}}) {
         int leaning = 0, steps = 0, capped = 0;
         for (int i = 0; i < 60; ++i) {
             can::Command c;
             c.route = route;
-            c.speed_limit_mps = 0.6;
-            c.counter = counter++ & 15;
-            car.dev->can.inject(can::pack(c));
+            c.speed_limit_mps = host.speed_limit_mps;
+            car.dev->can.inject(host.command(c));
             const StepRecord r = car.step();
             if (r.mode != Mode::kAutoFull || !r.predicted) continue;
             ++steps;
@@ -235,16 +237,16 @@ TEST(DriveLoop, OutputsAreRateLimitedAndAThrottleDropIsImmediate) {
     EXPECT_GT(throttle_limited, 0);  // at the start of teaching the stick jumps to cruise
     ASSERT_EQ(prev.mode, Mode::kAutoFull);
     ASSERT_GT(prev.out_throttle, 0.2f);
+    Host host;
+    host.sync(car);
+    ASSERT_GT(car.last.out_throttle, 0.2f);
     // A lower speed limit takes effect on the very next step: falling is never delayed.
-    can::Command slow;
-    slow.speed_limit_mps = 0.3;
-    car.dev->can.inject(can::pack(slow));
+    host.speed_limit_mps = 0.3;
+    car.dev->can.inject(host.keep());
     const StepRecord r = car.step();
     EXPECT_FLOAT_EQ(r.out_throttle, 0.3f / static_cast<float>(car.settings.max_speed_mps));
     // And a disarm zeroes both at once.
-    can::Command disarm{can::ArmRequest::kDisarm};
-    disarm.counter = 1;  // the counter advances by one per command
-    car.dev->can.inject(can::pack(disarm));
+    car.dev->can.inject(host.command({can::ArmRequest::kDisarm}));
     const StepRecord off = car.step();
     EXPECT_EQ(off.out_steer, 0.f);
     EXPECT_EQ(off.out_throttle, 0.f);
@@ -293,11 +295,15 @@ TEST(DriveLoop, CanFeedbackChangesTheLinkage) {
     Car car("loop", 20, 120);
     car.run_until(22);
     ASSERT_EQ(car.last.mode, Mode::kAutoFull);
+    Host host;
+    host.sync(car);
+    ASSERT_EQ(car.last.mode, Mode::kAutoFull);
     const std::vector<float> before(brain().steer.raw().begin(), brain().steer.raw().end());
     const std::uint64_t n0 = car.loop->counters().reinforcements;
     can::Command c;
     c.feedback = can::Feedback::kBad;
-    car.dev->can.inject(can::pack(c));
+    c.speed_limit_mps = host.speed_limit_mps;
+    car.dev->can.inject(host.command(c));
     const StepRecord r = car.step();
     ASSERT_TRUE(r.predicted);
     EXPECT_EQ(car.loop->counters().reinforcements, n0 + 1);
@@ -375,15 +381,16 @@ TEST(DriveLoop, ModelIsSavedOnDisarmAndLoadedAtBoot) {
 TEST(DriveLoop, CorruptModelIsKeptAsideAndTheCarStartsEmpty) {
     const std::string dir = temp_dir("corrupt");
     {
-        std::ofstream(dir + "/steer.sqhb") << "not a model at all";
-        std::ofstream(dir + "/steer.sqhb.rejected-1") << "an older refused file";
+        std::ofstream(dir + "/drive.model") << "not a model at all";
+        std::ofstream(dir + "/drive.model.rejected-1") << "an older refused file";
     }
     Car car("loop", 1e9, 120, {}, dir);
     EXPECT_EQ(car.boot.steer.state, ModelState::kRefused);
     EXPECT_EQ(car.boot.steer.error, learn::LoadError::kBadMagic);
-    EXPECT_EQ(car.boot.steer.kept_name(), "steer.sqhb.rejected-2");
-    EXPECT_FALSE(std::filesystem::exists(dir + "/steer.sqhb"));
-    std::ifstream older(dir + "/steer.sqhb.rejected-1"), kept(dir + "/steer.sqhb.rejected-2");
+    EXPECT_EQ(car.boot.steer.kept_name(), "drive.model.rejected-2");
+    EXPECT_TRUE(car.boot.may_save);  // it is safe aside: the car's own saves may go on
+    EXPECT_FALSE(std::filesystem::exists(dir + "/drive.model"));
+    std::ifstream older(dir + "/drive.model.rejected-1"), kept(dir + "/drive.model.rejected-2");
     std::string a, b;
     std::getline(older, a), std::getline(kept, b);
     EXPECT_EQ(a, "an older refused file");  // never overwritten
@@ -438,19 +445,23 @@ TEST(DriveLoop, TheRegressionsAdaptWhenTheRoadChangesAfterALongTeach) {
     EXPECT_NEAR(b.regression.channel_value(centre, z), -0.2f, 0.03f);
 }
 
-TEST(DriveLoop, ACorruptThrottleModelIsKeptAsideToo) {
+TEST(DriveLoop, ACorruptThrottleModelRefusesThePair) {
     const std::string dir = taught_storage("throttle-corrupt", 10);
     {
-        std::fstream f(dir + "/throttle.sqhb", std::ios::in | std::ios::out | std::ios::binary);
-        f.seekp(200);
+        // A byte inside the throttle model (after the pair header and the steering model).
+        std::fstream f(dir + "/drive.model", std::ios::in | std::ios::out | std::ios::binary);
+        f.seekp(static_cast<std::streamoff>(kPairHeaderBytes + Brain::kSteerBytes + 200));
         f.put('\x55');
     }
     Car car("loop", 1e9, 120, {}, dir);
-    EXPECT_EQ(car.boot.steer.state, ModelState::kLoaded);
     EXPECT_EQ(car.boot.throttle.state, ModelState::kRefused);
     EXPECT_EQ(car.boot.throttle.error, learn::LoadError::kBadChecksum);
-    EXPECT_EQ(car.boot.throttle.kept_name(), "throttle.sqhb.rejected-1");
-    EXPECT_TRUE(std::filesystem::exists(dir + "/throttle.sqhb.rejected-1"));
+    // The sound steering model is not used without its partner: a pair or nothing.
+    EXPECT_EQ(car.boot.steer.state, ModelState::kRefused);
+    EXPECT_EQ(car.boot.steer.error, learn::LoadError::kOk);
+    EXPECT_EQ(car.boot.throttle.kept_name(), "drive.model.rejected-1");
+    EXPECT_TRUE(std::filesystem::exists(dir + "/drive.model.rejected-1"));
+    EXPECT_EQ(brain().steer.samples(), 0u);
     EXPECT_EQ(brain().throttle.samples(), 0u);
 }
 

@@ -17,34 +17,6 @@ namespace {
 
 constexpr hal::StampNs kMs = hal::kNsPerMs;
 
-// The host computer on the bus: commands with an advancing counter, heartbeats likewise.
-struct Host {
-    std::uint8_t cmd_counter = 0, hb_counter = 0;
-    double speed_limit_mps = 5.0;
-    hal::CanFrame command(can::Command c) {
-        c.counter = cmd_counter++ & 15;
-        return can::pack(c);
-    }
-    hal::CanFrame keep() {
-        can::Command c;
-        c.speed_limit_mps = speed_limit_mps;
-        return command(c);
-    }
-    hal::CanFrame heartbeat() {
-        hal::CanFrame f = can::frame_for(can::kIdHeartbeat);
-        f.data[0] = hb_counter++;
-        return f;
-    }
-    // A few commands, one per step, so the receiver trusts the counter.
-    template <class C>
-    void sync(C& car) {
-        for (int i = 0; i < 3; ++i) {
-            car.dev->can.inject(keep());
-            car.step();
-        }
-    }
-};
-
 bool is_auto(Mode m) { return m == Mode::kAutoFull || m == Mode::kAutoSteer; }
 
 // Every file in `dir` with its bytes.
@@ -127,20 +99,27 @@ TEST(Safety, AnUnsureCarStopsWithinItsBound) {
     const std::string dir = taught_storage("harsh-unsure", 25);
     HarshCar car("lighting", {}, 0.5, dir);
     ASSERT_EQ(car.boot.steer.state, ModelState::kLoaded);
+    // Lost: the self-assessment does not recognise the view (match below match_low) or there
+    // is nothing to steer by; an episode ends after confident_frames recognised frames.
     const hal::StampNs bound = car.settings.unsure_stop_ns;
-    hal::StampNs flagged_since = -1;
-    int stopped = 0, cautious = 0;
+    const auto match_low = static_cast<float>(brain().steer.params().match_low);
+    hal::StampNs lost_since = -1;
+    int recognised = 0, stopped = 0, cautious = 0;
     while (car.dev->sim.now_s() < 20) {
         const StepRecord r = car.step();
-        if (!is_auto(r.mode) || !r.needs_supervision) {
-            flagged_since = -1;
-            continue;
+        const bool unrecognised = !r.predicted || r.match < match_low;
+        if (unrecognised) {
+            if (lost_since < 0) lost_since = r.stamp_ns;
+            recognised = 0;
+        } else if (lost_since >= 0 && ++recognised >= car.settings.confident_frames) {
+            lost_since = -1;
         }
-        if (flagged_since < 0) flagged_since = r.stamp_ns;
-        if (r.stamp_ns - flagged_since >= bound) {
-            EXPECT_TRUE(car.servos_neutral()) << "unsure for " << (r.stamp_ns - flagged_since);
+        if (!is_auto(r.mode)) continue;
+        if (lost_since >= 0 && r.stamp_ns - lost_since >= bound) {
+            EXPECT_TRUE(car.servos_neutral()) << "lost for " << (r.stamp_ns - lost_since);
+            EXPECT_TRUE(r.needs_supervision);  // and it says so
             ++stopped;
-        } else if (r.predicted) {
+        } else if (r.needs_supervision && r.predicted) {
             EXPECT_LE(r.out_throttle,
                       static_cast<float>(car.settings.cautious_throttle) * r.pred_throttle + 1e-6f);
             ++cautious;

@@ -5,6 +5,7 @@
 #include <concepts>
 #include <cstddef>
 #include <optional>
+#include <cstdint>
 #include <span>
 #include <string_view>
 
@@ -41,10 +42,15 @@ concept RcInput = requires(R r, const R cr) {
     noexcept->std::convertible_to<std::size_t>;
 };
 
+// A CAN node. receive() never returns this node's own transmissions (SocketCAN's default,
+// CAN_RAW_RECV_OWN_MSGS off): a frame with one of our ids is another node's. The transmit
+// whitelist is part of the contract: once set, send() refuses other ids (kRejected).
 template <class B>
 concept CanBus = requires(B b, const B cb, const CanFrame& out, CanFrame& in, StampNs timeout_ns,
-                          std::span<const CanFilter> filters) {
+                          std::span<const CanFilter> filters, std::span<const std::uint32_t> ids) {
     { b.send(out) }
+    noexcept->std::same_as<Status>;
+    { b.set_tx_whitelist(ids) }
     noexcept->std::same_as<Status>;
     { b.receive(in, timeout_ns) }
     noexcept->std::same_as<Status>;
@@ -66,10 +72,17 @@ concept Clock = requires(C c, StampNs t) {
 
 // Named blobs. write() replaces atomically: a reader sees the old blob or the new one,
 // never a mix. read() copies into `out` and returns the blob's size (kOverflow if larger).
+// begin_write() starts the same replacement without waiting for the medium (a control loop
+// must not): `blob` must stay untouched until poll_write() stops answering kNotReady and
+// gives the write's result; one write at a time (kNotReady while one is in flight).
 template <class S>
 concept Storage = requires(S s, std::string_view name, std::span<const std::byte> blob,
                            std::span<std::byte> out, std::size_t& size) {
     { s.write(name, blob) }
+    noexcept->std::same_as<Status>;
+    { s.begin_write(name, blob) }
+    noexcept->std::same_as<Status>;
+    { s.poll_write() }
     noexcept->std::same_as<Status>;
     { s.read(name, out, size) }
     noexcept->std::same_as<Status>;

@@ -41,15 +41,16 @@ public:
                           sim_.frame_stamp_ns(),
                           last_seq_};
     }
-    // Runs the world until a new frame exists or the deadline passes.
+    // Runs the world until a new frame exists or the deadline has passed (time moves in
+    // physics steps, so it returns up to one step after the deadline, never before it).
     [[nodiscard]] std::optional<hal::Frame> wait_latest(hal::StampNs deadline_ns) noexcept {
         while (true) {
             if (auto f = try_latest()) return f;
-            // Time moves in physics steps: less than one step before the deadline is it.
-            if (sim_.now_ns() + Simulation::kPhysicsStepNs > deadline_ns) return std::nullopt;
+            if (sim_.now_ns() >= deadline_ns) return std::nullopt;
             const hal::StampNs next =
                 sim_.next_frame_ns() + sim_.frame_period_ns() + Simulation::kPhysicsStepNs;
-            sim_.advance_to(next < deadline_ns ? next : deadline_ns);
+            const hal::StampNs last = deadline_ns + Simulation::kPhysicsStepNs - 1;
+            sim_.advance_to(next < last ? next : last);
         }
     }
 
@@ -91,7 +92,7 @@ struct HostSimBoard {
     using Camera = SimCamera;
     using Servo = SimServo;
     using Rc = SimRc;
-    using Can = hal::CanLoopback<64>;
+    using Can = hal::CanLoopback<512>;  // about a socket's receive buffer of frames
     using Clock = SimClock;
     using Storage = StorageFile;
     using Watchdog = hal::FakeWatchdog<SimClock>;

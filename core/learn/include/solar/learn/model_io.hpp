@@ -40,6 +40,7 @@ enum class LoadError : std::uint8_t {
     kBadChecksum,   // CRC-32 does not match: corrupted
     kBadParams,     // parameters out of their valid ranges
     kBadValues,     // a scale or linkage value that no learner can hold (non-finite, < 0)
+    kParamsDiffer,  // valid, but not the parameters the program was built with (app's check)
 };
 
 [[nodiscard]] constexpr std::string_view to_string(LoadError e) noexcept {
@@ -60,6 +61,8 @@ enum class LoadError : std::uint8_t {
             return "bad_params";
         case LoadError::kBadValues:
             return "bad_values";
+        case LoadError::kParamsDiffer:
+            return "params_differ";
     }
     return "unknown";
 }

@@ -38,6 +38,7 @@ struct Params {
                in(coherence_low, 0, 1) && in(coherence_high, 0, 1) &&
                static_cast<std::uint8_t>(weighting) <= 2;
     }
+    friend constexpr bool operator==(const Params&, const Params&) = default;
 };
 
 // Whether valid parameters stay representable in a scalar whose largest value is `scalar_max`

@@ -1,5 +1,6 @@
-// An in-process CAN bus: what is sent comes back through the filters, as on a bus with an echo.
-// Used as the fake in unit tests and as host_sim's bus. Fixed capacity, no heap.
+// An in-process CAN bus seen from one node: inject() is another node's frame; what the node
+// sends is counted and, only if built to hear its own (as CAN_RAW_RECV_OWN_MSGS), comes back
+// through the filters. Used as the fake in unit tests and as host_sim's bus. No heap.
 #pragma once
 
 #include <array>
@@ -13,6 +14,7 @@ namespace solar::hal {
 template <std::size_t QueueCapacity = 64, std::size_t MaxFilters = 8, std::size_t MaxTxIds = 16>
 class CanLoopback {
 public:
+    explicit CanLoopback(bool hear_own = false) noexcept : hear_own_(hear_own) {}
     // Sends onto the bus. With a transmit whitelist set, other ids are refused (kRejected).
     Status send(const CanFrame& f) noexcept {
         if (state_ == BusState::kBusOff) {
@@ -28,7 +30,7 @@ public:
             return Status::kRejected;
         }
         ++counters_.tx_frames;
-        deliver(f);
+        if (hear_own_) deliver(f);
         return Status::kOk;
     }
     // A frame from another node on the bus (the test, the simulator, an RC bridge).
@@ -99,6 +101,7 @@ private:
     std::size_t n_tx_ids_ = 0;
     CanCounters counters_{};
     BusState state_ = BusState::kActive;
+    bool hear_own_;
 };
 
 }  // namespace solar::hal

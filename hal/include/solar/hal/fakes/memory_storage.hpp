@@ -25,6 +25,12 @@ public:
         s->used = true;
         return Status::kOk;
     }
+    // Memory is never slow: the write is done when it starts.
+    Status begin_write(std::string_view name, std::span<const std::byte> blob) noexcept {
+        last_write_ = write(name, blob);
+        return Status::kOk;
+    }
+    Status poll_write() noexcept { return last_write_; }
     Status read(std::string_view name, std::span<std::byte> out, std::size_t& size) noexcept {
         const Slot* s = find(name);
         if (!s) return Status::kNotFound;
@@ -71,6 +77,7 @@ private:
         return nullptr;
     }
     std::array<Slot, Slots> slots_{};
+    Status last_write_ = Status::kOk;
 };
 
 }  // namespace solar::hal
