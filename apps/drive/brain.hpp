@@ -127,9 +127,9 @@ PairReport load_models(S& storage, std::string_view name, Brain& b) noexcept {
             } else {
                 steer_error = detail::load_checked(b.steer, file.subspan(kPairHeaderBytes, ns),
                                                    b.steer_scratch, config::learner_params());
-                throttle_error = detail::load_checked(
-                    b.throttle, file.subspan(kPairHeaderBytes + ns, nt), b.throttle_scratch,
-                    config::throttle_params());
+                throttle_error =
+                    detail::load_checked(b.throttle, file.subspan(kPairHeaderBytes + ns, nt),
+                                         b.throttle_scratch, config::throttle_params());
             }
         }
         if (steer_error == learn::LoadError::kOk && throttle_error == learn::LoadError::kOk) {

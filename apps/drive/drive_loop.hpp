@@ -68,8 +68,8 @@ struct StepRecord {
     can::RoutePrior route = can::RoutePrior::kNone;
     bool needs_supervision = false;
     bool self_reinforced = false;  // the car's own steering was learned from (Settings)
-    bool lost = false;         // in a run of frames with match < match_low or no prediction
-    bool unsure_stop = false;  // stopped: lost for Settings::unsure_stop_ns
+    bool lost = false;             // in a run of frames with match < match_low or no prediction
+    bool unsure_stop = false;      // stopped: lost for Settings::unsure_stop_ns
     bool saved = false;            // a save of the models completed in this step
 };
 
@@ -79,12 +79,13 @@ struct LoopCounters {
     std::uint64_t saves = 0, save_failures = 0, saves_blocked = 0;
     std::uint64_t can_tx_failures = 0, can_tx_refused = 0, can_rx_frames = 0;
     std::uint64_t rc_bridge_frames = 0, servo_write_failures = 0, late_camera_waits = 0;
+    std::uint64_t unsure_stop_steps = 0;  // steps stopped because the car was lost
 };
 
 struct BootReport {
     ModelReport steer, throttle;
-    bool may_save = true;       // false: the model file could not be read or put aside
-    std::string_view refused;   // why the car will not arm (a bad configuration); empty: it may
+    bool may_save = true;      // false: the model file could not be read or put aside
+    std::string_view refused;  // why the car will not arm (a bad configuration); empty: it may
     [[nodiscard]] bool ok() const noexcept { return refused.empty(); }
 };
 
@@ -118,7 +119,7 @@ public:
         if (const std::string_view e = s_.safety.error(); !e.empty())
             r.refused = e;
         else if (mode_ch < 2 || mode_ch >= hal::kRcChannels)
-            r.refused = "the RC mode switch must be on a channel 2-7 (0 and 1 are the sticks)";
+            r.refused = "the RC mode switch must be on channel index 2-7 (0 and 1 are the sticks)";
         (void)d_.can.set_filters({});
         if (d_.can.set_tx_whitelist(kTxIds) != hal::Status::kOk && r.refused.empty())
             r.refused = "the CAN bus refused the transmit whitelist";
@@ -161,8 +162,8 @@ public:
         in.stick_steer = s_.rc_steer.to_normalised(rc.pulse[0]);
         in.stick_throttle = s_.rc_throttle.to_normalised(rc.pulse[1]);
         const std::size_t mode_ch = d_.rc.mode_channel();  // checked at boot
-        in.mode_switch = mode_ch < rc.pulse.size() ? switch_position(rc.pulse[mode_ch])
-                                                   : SwitchPosition::kLow;
+        in.mode_switch =
+            mode_ch < rc.pulse.size() ? switch_position(rc.pulse[mode_ch]) : SwitchPosition::kLow;
         in.rc_valid = rc.valid;
         in.rc_stamp_ns = rc.stamp_ns;
         in.frame_stamp_ns = last_frame_ns_;
@@ -189,6 +190,7 @@ public:
         if (a.learner_steers && lost_ && t0 - lost_since_ns_ >= s_.unsure_stop_ns) {
             a.neutral = true;  // lost too long: stop and wait for the person or for the road
             r.unsure_stop = true;
+            ++counters_.unsure_stop_steps;
         }
 
         // Outputs.
@@ -427,9 +429,9 @@ private:
             return false;
         }
         const std::size_t n = serialise_models(b_);
-        if (n == 0 || d_.storage.begin_write(kModelName, std::span<const std::byte>(
-                                                             b_.buffer.data(), n)) !=
-                          hal::Status::kOk) {
+        if (n == 0 ||
+            d_.storage.begin_write(kModelName, std::span<const std::byte>(b_.buffer.data(), n)) !=
+                hal::Status::kOk) {
             ++counters_.save_failures;
             return false;
         }

@@ -51,7 +51,7 @@ enum class FailsafeCause : std::uint8_t {
 struct SafetyConfig {
     hal::StampNs frame_period_ns = 33'333'333;
     hal::StampNs camera_timeout_ns = 150 * hal::kNsPerMs;  // no new frame this long: stale
-    hal::StampNs rc_timeout_ns = 100 * hal::kNsPerMs;  // no fresh RC sample for this long: lost
+    hal::StampNs rc_timeout_ns = 100 * hal::kNsPerMs;      // no fresh RC sample for this long: lost
     // The host's heartbeats may be this far apart. They are required while the car is armed
     // by a CAN command (and to accept one), or always when `heartbeat_required`.
     hal::StampNs heartbeat_timeout_ns = 250 * hal::kNsPerMs;
@@ -206,9 +206,8 @@ private:
         return FailsafeCause::kNone;
     }
     [[nodiscard]] static bool disarm_requested(const Inputs& in) noexcept {
-        return in.can_disarm ||
-               (in.command && (in.command->arm == can::ArmRequest::kDisarm ||
-                               in.command->mode == can::ModeRequest::kDisarmed));
+        return in.can_disarm || (in.command && (in.command->arm == can::ArmRequest::kDisarm ||
+                                                in.command->mode == can::ModeRequest::kDisarmed));
     }
     // The host chooses the auto flavour (teach or auto is the switch's to say) ...
     void choose_flavour(const can::Command& c) noexcept {

@@ -15,7 +15,9 @@ namespace solar::drive::host_sim {
 
 namespace hs = solar::host_sim;
 
-Settings settings_for(const Devices& d) { return settings_for(d.sim); }
+Settings settings_for(const Devices& d) {
+    return settings_for(d.sim);
+}
 
 Settings settings_for(const hs::Simulation& sim) {
     Settings s;

@@ -66,7 +66,8 @@ public:
     HarshServo(hs::Simulation& sim, Faults& f) noexcept : sim_(sim), f_(f), inner_(sim) {}
     hal::Status write(hal::Channel c, hal::PulseUs p) noexcept {
         if (c == hal::Channel::kSteering) {
-            if (last_write_ns_ >= 0) max_gap_ns = std::max(max_gap_ns, sim_.now_ns() - last_write_ns_);
+            if (last_write_ns_ >= 0)
+                max_gap_ns = std::max(max_gap_ns, sim_.now_ns() - last_write_ns_);
             last_write_ns_ = sim_.now_ns();
             ++steering_writes;
             if (f_.steering_write_fails) return hal::Status::kIoError;

@@ -145,7 +145,8 @@ TEST(CanReceiver, UnknownIdsWrongLengthsAndSkippedCountersAreCountedAndDropped) 
     for (std::uint8_t k = 0; k < 20; ++k) {
         c.counter = k & 15;
         // The first two only show that the sender counts.
-        EXPECT_EQ(rx.accept(pack(c), cmd), k < 2 ? Receiver::Kind::kDropped : Receiver::Kind::kCommand);
+        EXPECT_EQ(rx.accept(pack(c), cmd),
+                  k < 2 ? Receiver::Kind::kDropped : Receiver::Kind::kCommand);
     }
     EXPECT_EQ(cmd.arm, ArmRequest::kArm);
     c.counter = 9;  // should have been 4
@@ -170,14 +171,16 @@ TEST(CanReceiver, UnknownIdsWrongLengthsAndSkippedCountersAreCountedAndDropped) 
     hal::CanFrame hb = frame_for(kIdHeartbeat);
     for (std::uint8_t k = 0; k < 3; ++k) {
         hb.data[0] = k;
-        EXPECT_EQ(rx.accept(hb, cmd), k < 2 ? Receiver::Kind::kDropped : Receiver::Kind::kHeartbeat);
+        EXPECT_EQ(rx.accept(hb, cmd),
+                  k < 2 ? Receiver::Kind::kDropped : Receiver::Kind::kHeartbeat);
     }
     RcBridge bridge;
     for (std::uint8_t k = 0; k < 3; ++k) {
         bridge.counter = k;
         const auto rc = pack(bridge);
         EXPECT_EQ(rx.accept(rc[0], cmd), Receiver::Kind::kRcBridgeA);
-        EXPECT_EQ(rx.accept(rc[1], cmd), k < 2 ? Receiver::Kind::kDropped : Receiver::Kind::kRcBridgeB);
+        EXPECT_EQ(rx.accept(rc[1], cmd),
+                  k < 2 ? Receiver::Kind::kDropped : Receiver::Kind::kRcBridgeB);
     }
 
     const RxCounters& n = rx.counters();

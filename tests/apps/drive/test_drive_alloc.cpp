@@ -1,8 +1,9 @@
 // Zero heap allocations across 10^4 steps of the drive loop after start-up: teaching, the
 // hand-over, autonomous driving and the safety driver's overrides, CAN commands with every
 // route prior, speed limits and feedback, a failsafe, a CAN disarm and re-arming through the
-// switch, telemetry, drive log recording and periodic model saves; with Eigen's own malloc check switched on as well
-// (it asserts only where eigen_assert is compiled in: the host-asan Debug build).
+// switch, telemetry, drive log recording and periodic model saves; with Eigen's own malloc check
+// switched on as well (it asserts only where eigen_assert is compiled in: the host-asan Debug
+// build).
 #include <gtest/gtest.h>
 
 #include <malloc.h>

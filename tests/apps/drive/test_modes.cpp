@@ -233,8 +233,9 @@ TEST(DriveModes, ACarArmedOverCanFailsafesWhenTheHeartbeatsStop) {
                                   {can::ArmRequest::kArm})),
               Mode::kAutoFull);
     const hal::StampNs last_heartbeat = t;
-    const hal::StampNs took = time_to(m, Mode::kFailsafe, t + 10 * kMs, 2000 * kMs,
-                                      [](hal::StampNs now) { return healthy(now, SwitchPosition::kHigh); });
+    const hal::StampNs took =
+        time_to(m, Mode::kFailsafe, t + 10 * kMs, 2000 * kMs,
+                [](hal::StampNs now) { return healthy(now, SwitchPosition::kHigh); });
     ASSERT_GE(took, 0) << "a host that armed the car and went silent kept it driving";
     EXPECT_LE(t + 10 * kMs + took - last_heartbeat, cfg.heartbeat_timeout_ns + 100 * kMs);
     EXPECT_EQ(m.cause(), FailsafeCause::kHeartbeatLost);

@@ -17,7 +17,9 @@ namespace {
 
 constexpr hal::StampNs kMs = hal::kNsPerMs;
 
-bool is_auto(Mode m) { return m == Mode::kAutoFull || m == Mode::kAutoSteer; }
+bool is_auto(Mode m) {
+    return m == Mode::kAutoFull || m == Mode::kAutoSteer;
+}
 
 // Every file in `dir` with its bytes.
 std::map<std::string, std::string> snapshot(const std::string& dir) {
@@ -341,22 +343,30 @@ TEST(Safety, AModelThatCouldNotBeReadIsNeverOverwritten) {
 }
 
 TEST(Safety, ARefusedModelThatCannotBeKeptAsideIsNeverOverwritten) {
-    const std::string dir = temp_dir("stuck-refused");
-    for (const std::string_view name : {kModelName, std::string_view("steer.sqhb")})
-        std::ofstream(dir + "/" + std::string(name)) << "someone's model, damaged";
-    const auto before = snapshot(dir);
-    Faults f;
-    f.rename_fails = true;
-    {
-        HarshCar car("loop", f, 1e9, dir);
-        EXPECT_EQ(car.boot.steer.state, ModelState::kRefused);
-        EXPECT_TRUE(car.boot.steer.kept_name().empty());
-        car.run_until(40);
-    }
-    const auto after = snapshot(dir);
-    for (const auto& [name, bytes] : before) {
-        ASSERT_TRUE(after.count(name)) << name;
-        EXPECT_EQ(after.at(name), bytes) << name;
+    // Kept aside by renaming: the rename fails, or all 999 quarantine names are taken.
+    for (const bool names_taken : {false, true}) {
+        const std::string dir = temp_dir(names_taken ? "names-taken" : "rename-fails");
+        for (const std::string_view name : {kModelName, std::string_view("steer.sqhb")}) {
+            std::ofstream(dir + "/" + std::string(name)) << "someone's model, damaged";
+            for (int n = 1; names_taken && n < 1000; ++n)
+                std::ofstream(dir + "/" + std::string(name) + ".rejected-" + std::to_string(n))
+                    << "an older one";
+        }
+        const auto before = snapshot(dir);
+        Faults f;
+        f.rename_fails = !names_taken;
+        {
+            HarshCar car("loop", f, 1e9, dir);
+            EXPECT_EQ(car.boot.steer.state, ModelState::kRefused);
+            EXPECT_TRUE(car.boot.steer.kept_name().empty());
+            car.run_until(40);  // a periodic save is due at 30 s
+            EXPECT_GT(car.loop->counters().lessons, 500u);
+        }
+        const auto after = snapshot(dir);
+        for (const auto& [name, bytes] : before) {
+            ASSERT_TRUE(after.count(name)) << name;
+            EXPECT_EQ(after.at(name), bytes) << name << (names_taken ? ", names taken" : "");
+        }
     }
 }
 

@@ -4,8 +4,8 @@
 
 #include <concepts>
 #include <cstddef>
-#include <optional>
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <string_view>
 
