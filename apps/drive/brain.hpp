@@ -83,12 +83,41 @@ struct PairReport {
     return "unknown";
 }
 
-namespace detail {
-inline std::uint32_t get_u32(std::span<const std::byte> b, std::size_t at) noexcept {
-    std::uint32_t v = 0;
-    std::memcpy(&v, b.data() + at, 4);
-    return v;
+// The two models inside a model file, or why it is not one (kTruncated, kBadMagic,
+// kBadVersion). The models themselves are checked by learn::inspect_model / load_model.
+struct PairParts {
+    learn::LoadError error = learn::LoadError::kOk;
+    std::span<const std::byte> steer, throttle;
+};
+[[nodiscard]] inline PairParts split_models(std::span<const std::byte> file) noexcept {
+    PairParts p;
+    if (file.size() < kPairHeaderBytes) {
+        p.error = learn::LoadError::kTruncated;
+        return p;
+    }
+    if (std::memcmp(file.data(), kPairMagic.data(), 4) != 0) {
+        p.error = learn::LoadError::kBadMagic;
+        return p;
+    }
+    std::uint16_t version = 0;
+    std::uint32_t ns = 0, nt = 0;
+    std::memcpy(&version, file.data() + 4, 2);
+    std::memcpy(&ns, file.data() + 8, 4);
+    std::memcpy(&nt, file.data() + 12, 4);
+    if (version != kPairVersion) {
+        p.error = learn::LoadError::kBadVersion;
+        return p;
+    }
+    if (ns > file.size() || nt > file.size() || kPairHeaderBytes + ns + nt != file.size()) {
+        p.error = learn::LoadError::kTruncated;
+        return p;
+    }
+    p.steer = file.subspan(kPairHeaderBytes, ns);
+    p.throttle = file.subspan(kPairHeaderBytes + ns, nt);
+    return p;
 }
+
+namespace detail {
 // A learner's model from `blob`, refused if its parameters are not the build's (thresholds
 // and rates are the program's, not the file's). The learner is untouched on refusal.
 template <int M, int K, num::Real T>
@@ -113,24 +142,13 @@ PairReport load_models(S& storage, std::string_view name, Brain& b) noexcept {
     if (st == hal::Status::kNotFound) return r;
     learn::LoadError steer_error = learn::LoadError::kOk, throttle_error = learn::LoadError::kOk;
     if (st == hal::Status::kOk) {
-        const std::span<const std::byte> file(b.buffer.data(), size);
-        if (size < kPairHeaderBytes) {
-            steer_error = learn::LoadError::kTruncated;
-        } else if (std::memcmp(file.data(), kPairMagic.data(), 4) != 0) {
-            steer_error = learn::LoadError::kBadMagic;
-        } else if (std::uint16_t v = 0; std::memcpy(&v, file.data() + 4, 2), v != kPairVersion) {
-            steer_error = learn::LoadError::kBadVersion;
-        } else {
-            const std::size_t ns = detail::get_u32(file, 8), nt = detail::get_u32(file, 12);
-            if (ns > size || nt > size || kPairHeaderBytes + ns + nt != size) {
-                steer_error = learn::LoadError::kTruncated;
-            } else {
-                steer_error = detail::load_checked(b.steer, file.subspan(kPairHeaderBytes, ns),
-                                                   b.steer_scratch, config::learner_params());
-                throttle_error =
-                    detail::load_checked(b.throttle, file.subspan(kPairHeaderBytes + ns, nt),
-                                         b.throttle_scratch, config::throttle_params());
-            }
+        const PairParts parts = split_models({b.buffer.data(), size});
+        steer_error = parts.error;
+        if (parts.error == learn::LoadError::kOk) {
+            steer_error = detail::load_checked(b.steer, parts.steer, b.steer_scratch,
+                                               config::learner_params());
+            throttle_error = detail::load_checked(b.throttle, parts.throttle, b.throttle_scratch,
+                                                  config::throttle_params());
         }
         if (steer_error == learn::LoadError::kOk && throttle_error == learn::LoadError::kOk) {
             r.steer.state = r.throttle.state = ModelState::kLoaded;
@@ -140,6 +158,7 @@ PairReport load_models(S& storage, std::string_view name, Brain& b) noexcept {
     } else if (st == hal::Status::kOverflow) {
         steer_error = learn::LoadError::kSizeMismatch;  // larger than any model of this build
     } else {
+        b.reset();
         r.steer.state = r.throttle.state = ModelState::kUnreadable;  // leave it where it is
         r.may_save = false;
         return r;

@@ -137,7 +137,7 @@ struct Command {
     ArmRequest arm = ArmRequest::kNone;
     ModeRequest mode = ModeRequest::kKeep;
     RoutePrior route = RoutePrior::kNone;
-    double speed_limit_mps = 0;  // 0 = no limit
+    double speed_limit_mps = 0;  // for the car's own throttle; 0 stands it still
     Feedback feedback = Feedback::kNone;
     std::uint8_t counter = 0;
 };
@@ -254,29 +254,31 @@ struct RxCounters {
     std::uint32_t unknown_id = 0;   // not a message of the protocol
     std::uint32_t own_id = 0;       // one of the car's own outbound ids, sent by another node
     std::uint32_t bad_length = 0;   // dlc differs from the DBC
-    std::uint32_t bad_counter = 0;  // its counter has not yet advanced twice in a row
+    std::uint32_t bad_counter = 0;  // its counter did not advance as CounterCheck needs
     std::uint32_t bad_value = 0;    // an enum signal outside its defined values
     [[nodiscard]] std::uint32_t dropped() const noexcept {
         return unknown_id + own_id + bad_length + bad_counter + bad_value;
     }
 };
 
-// A message's rolling counter. The stream is trusted after two consecutive increments (so the
-// first frames after boot prove only that the sender counts); a frame that breaks the sequence
-// is dropped and the stream must show two increments again (a stray frame is not adopted).
+// A message's rolling counter: a frame counts when the stream has advanced by one `needed`
+// times in a row up to it. Commands need two (the first frames after boot prove only that the
+// sender counts, and a stray frame is not adopted as the new sequence); heartbeats and the RC
+// bridge need one (what matters there is that the counter moves: a stuck sender repeats it).
 class CounterCheck {
 public:
-    explicit constexpr CounterCheck(std::uint8_t mask) noexcept : mask_(mask) {}
+    constexpr CounterCheck(std::uint8_t mask, int needed) noexcept : mask_(mask), needed_(needed) {}
     bool in_sequence(std::uint8_t counter) noexcept {
         const bool next = have_ && counter == ((last_ + 1) & mask_);
-        streak_ = next ? (streak_ < 2 ? streak_ + 1 : 2) : 0;
+        streak_ = next ? (streak_ < needed_ ? streak_ + 1 : needed_) : 0;
         last_ = counter;
         have_ = true;
-        return streak_ >= 2;
+        return streak_ >= needed_;
     }
 
 private:
     std::uint8_t mask_;
+    int needed_;
     std::uint8_t last_ = 0;
     int streak_ = 0;
     bool have_ = false;
@@ -345,7 +347,7 @@ public:
 
 private:
     RxCounters counters_{};
-    CounterCheck commands_{15}, heartbeats_{255}, bridge_{255};
+    CounterCheck commands_{15, 2}, heartbeats_{255, 1}, bridge_{255, 1};
 };
 
 // One candump -L line: "(1700000000.123456) can0 100#0102030405060708\n". `out` needs

@@ -33,16 +33,31 @@ struct Settings {
     double cautious_throttle = 0.6;    // throttle factor while supervision is needed
     int low_confidence_frames = 3;     // consecutive unsure frames that raise the flag
     int confident_frames = 10;         // consecutive sure frames that clear it
-    // Lost (the view does not match what it learned, or nothing to steer by) this long in auto:
-    // the car stops (neutral) until it recognises the road again or the person takes over.
-    // Low coherence alone (two known hypotheses, as at a fork) only slows it and asks.
-    hal::StampNs unsure_stop_ns = hal::kNsPerS;
     hal::StampNs save_period_ns = 30 * hal::kNsPerS;  // while armed and learning
     double prior_softness = 0.15;  // of the route prior's side preference (stick units)
     // Self-reinforcement (ALGORITHMS.md 4): while the car drives itself and the self-assessment
     // says it may (match >= match_high and coherence >= coherence_high of the learner's params),
     // its own steering is a lesson at this rate. 0: off (the default; see the README's figures).
     double self_reinforce_rate = 0;
+
+    // Why the car cannot be driven with these settings (empty: it can).
+    [[nodiscard]] constexpr std::string_view error() const noexcept {
+        if (const std::string_view e = safety.error(); !e.empty()) return e;
+        if (!(steer_limit_rad > 0) || !(max_speed_mps > 0))
+            return "the steering limit and the full-throttle speed must be positive";
+        if (!(steer_rate_per_s > 0) || !(throttle_rise_per_s > 0))
+            return "the output rate limits must be positive";
+        if (!rc_steer.valid() || !rc_throttle.valid())
+            return "the RC stick calibrations need min < centre < max";
+        if (!(cautious_throttle >= 0 && cautious_throttle <= 1))
+            return "the cautious throttle factor must be in [0, 1]";
+        if (low_confidence_frames < 1 || confident_frames < 1 || save_period_ns <= 0 ||
+            roi_top_row < 0)
+            return "frame counts, the save period and the road region's row must be positive";
+        if (!(prior_softness > 0) || !(self_reinforce_rate >= 0 && self_reinforce_rate < 1))
+            return "the prior softness must be positive, self-reinforcement in [0, 1)";
+        return {};
+    }
 };
 
 // Everything one loop step decided, for telemetry, logs and reports.
@@ -69,7 +84,6 @@ struct StepRecord {
     bool needs_supervision = false;
     bool self_reinforced = false;  // the car's own steering was learned from (Settings)
     bool lost = false;             // in a run of frames with match < match_low or no prediction
-    bool unsure_stop = false;      // stopped: lost for Settings::unsure_stop_ns
     bool saved = false;            // a save of the models completed in this step
 };
 
@@ -77,9 +91,8 @@ struct LoopCounters {
     std::uint64_t steps = 0, frames = 0, lessons = 0, rejected_lessons = 0, reinforcements = 0;
     std::uint64_t self_reinforcements = 0;
     std::uint64_t saves = 0, save_failures = 0, saves_blocked = 0;
-    std::uint64_t can_tx_failures = 0, can_tx_refused = 0, can_rx_frames = 0;
+    std::uint64_t can_tx_failures = 0, can_rx_frames = 0;
     std::uint64_t rc_bridge_frames = 0, servo_write_failures = 0, late_camera_waits = 0;
-    std::uint64_t unsure_stop_steps = 0;  // steps stopped because the car was lost
 };
 
 struct BootReport {
@@ -94,8 +107,9 @@ struct BootReport {
 template <hal::Board B, class Devices = typename B::Devices>
 class DriveLoop {
 public:
-    // A saturated 1 Mbit/s bus brings ~9,000 frames a second: a step reads them all (at 10 fps
-    // too), so a disarm behind a flood is never left for a later step. Logs keep the first 32.
+    // A saturated 1 Mbit/s bus brings ~9,000 frames a second, 900 in a step at 10 fps: a step
+    // reads up to 1,024, so a disarm behind a flood is not left for a later step (as long as the
+    // board's receive queue held it). Logs keep the first 32 of a step.
     static constexpr std::size_t kMaxCanPerStep = 1024;
     static constexpr std::size_t kLoggedCan = 32;
     static constexpr std::array<std::uint32_t, 2> kTxIds{can::kIdTelemetry, can::kIdStatus};
@@ -116,11 +130,12 @@ public:
         write_outputs();
         BootReport r;
         const std::size_t mode_ch = d_.rc.mode_channel();
-        if (const std::string_view e = s_.safety.error(); !e.empty())
+        if (const std::string_view e = s_.error(); !e.empty())
             r.refused = e;
         else if (mode_ch < 2 || mode_ch >= hal::kRcChannels)
             r.refused = "the RC mode switch must be on channel index 2-7 (0 and 1 are the sticks)";
-        (void)d_.can.set_filters({});
+        if (d_.can.set_filters({}) != hal::Status::kOk && r.refused.empty())
+            r.refused = "the CAN bus refused to pass every frame to the receiver";
         if (d_.can.set_tx_whitelist(kTxIds) != hal::Status::kOk && r.refused.empty())
             r.refused = "the CAN bus refused the transmit whitelist";
         refused_ = r.refused;
@@ -169,6 +184,7 @@ public:
         in.frame_stamp_ns = last_frame_ns_;
         in.last_step_ns = last_step_ns_;
         in.servo_fault = servo_fault_;
+        in.lost_for_ns = lost_ ? t0 - lost_since_ns_ : 0;  // as of the previous frame
         receive_can(in, t0);
         if (in.command) {
             route_ = in.command->route;
@@ -182,16 +198,11 @@ public:
         const bool was_armed = modes_.armed();
         if (refused_.empty()) r.mode = modes_.step(in);  // a refused car never arms
         r.cause = modes_.cause();
-        Authority a = refused_.empty() ? modes_.authority(in) : Authority{};
+        const Authority a = refused_.empty() ? modes_.authority(in) : Authority{};
 
         const bool features_ok = frame_ && b_.features.compute(view(*frame_), s_.roi_top_row);
         if (features_ok) predict(r);
         update_confidence(r, t0);
-        if (a.learner_steers && lost_ && t0 - lost_since_ns_ >= s_.unsure_stop_ns) {
-            a.neutral = true;  // lost too long: stop and wait for the person or for the road
-            r.unsure_stop = true;
-            ++counters_.unsure_stop_steps;
-        }
 
         // Outputs.
         double steer = 0, throttle = 0;
@@ -215,7 +226,7 @@ public:
         if (a.lesson && features_ok) learn(in, r);
         // Feedback judges what the car did: only while it drove itself.
         if (in.command && in.command->feedback != can::Feedback::kNone && a.learner_steers &&
-            !a.neutral && features_ok && r.predicted) {
+            features_ok && r.predicted) {
             const auto act = learn::output_from<config::Scalar, config::kSteerChannels>(
                 steer_enc_.encode(static_cast<float>(r.out_steer)));
             if (b_.steer.reinforce(b_.features.input, act,
@@ -506,17 +517,9 @@ private:
         st.can_dropped = receiver_.counters().dropped();
         for (hal::CanFrame f : {can::pack(t), can::pack(st)}) {
             f.stamp_ns = r.stamp_ns;
-            send(f);
+            if (d_.can.send(f) != hal::Status::kOk) ++counters_.can_tx_failures;
             tx_[n_tx_++] = f;
         }
-    }
-    // The app's own transmit whitelist, whatever the board enforces.
-    void send(const hal::CanFrame& f) noexcept {
-        if (f.extended || std::find(kTxIds.begin(), kTxIds.end(), f.id) == kTxIds.end()) {
-            ++counters_.can_tx_refused;
-            return;
-        }
-        if (d_.can.send(f) != hal::Status::kOk) ++counters_.can_tx_failures;
     }
 
     Devices& d_;

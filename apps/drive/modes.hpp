@@ -1,6 +1,7 @@
 // Drive modes and the safety rules: disarmed -> teach / auto (steer, full) <-> override, and
-// failsafe on a stale camera, lost RC, a missing heartbeat or a loop overrun. Pure logic:
-// time and inputs are arguments, so every rule is testable to the nanosecond.
+// failsafe on a stale camera, lost RC, a missing heartbeat, a loop overrun, a failed servo
+// write, a learner lost in auto or a clock that went back. Pure logic: time and inputs are
+// arguments, so every rule is testable to the nanosecond (apps/drive/README.md tables them).
 #pragma once
 
 #include <cmath>
@@ -27,7 +28,9 @@ enum class FailsafeCause : std::uint8_t {
     kRcLost = 2,
     kHeartbeatLost = 3,
     kLoopOverrun = 4,
-    kServoFault = 5
+    kServoFault = 5,
+    kLowConfidence = 6,  // in auto, the learner did not recognise the view for lost_timeout_ns
+    kClockJump = 7       // the clock read earlier than at the previous step
 };
 
 [[nodiscard]] constexpr std::string_view to_string(Mode m) noexcept {
@@ -59,14 +62,28 @@ struct SafetyConfig {
     hal::StampNs loop_budget_ns = 50 * hal::kNsPerMs;  // a step longer than this is an overrun
     double stick_dead_band = 0.08;                     // normalised stick travel
     hal::StampNs override_release_ns = 300 * hal::kNsPerMs;  // sticks centred this long: hand back
+    // Lost (Inputs::lost_for_ns) this long while the learner steers: failsafe. Low coherence
+    // alone (two known hypotheses, as at a fork without a route prior) only slows and asks.
+    hal::StampNs lost_timeout_ns = hal::kNsPerS;
+
+    // The defaults for a camera of this frame period: the camera timeout is 150 ms, or 2.5
+    // frame periods if that is longer (one dropped frame is not yet a dead camera).
+    [[nodiscard]] static constexpr SafetyConfig for_frame_period(hal::StampNs period_ns) noexcept {
+        SafetyConfig c;
+        c.frame_period_ns = period_ns;
+        const hal::StampNs periods = period_ns * 5 / 2;
+        if (periods > c.camera_timeout_ns) c.camera_timeout_ns = periods;
+        return c;
+    }
 
     // Why the configuration cannot be driven with (empty: it can).
     [[nodiscard]] constexpr std::string_view error() const noexcept {
         if (frame_period_ns <= 0) return "the frame period must be positive";
         if (camera_timeout_ns < frame_period_ns + frame_period_ns / 4)
             return "the camera timeout must be at least 1.25 frame periods";
-        if (rc_timeout_ns <= 0 || heartbeat_timeout_ns <= 0 || loop_budget_ns <= 0)
-            return "the RC, heartbeat and loop timeouts must be positive";
+        if (rc_timeout_ns <= 0 || heartbeat_timeout_ns <= 0 || loop_budget_ns <= 0 ||
+            lost_timeout_ns <= 0 || override_release_ns < 0)
+            return "the RC, heartbeat, loop and lost timeouts must be positive";
         if (!(stick_dead_band > 0 && stick_dead_band < 1)) return "the dead band must be in (0, 1)";
         return {};
     }
@@ -92,6 +109,7 @@ struct Inputs {
     std::optional<hal::StampNs> heartbeat_ns;  // when a heartbeat arrived this step
     hal::StampNs last_step_ns = 0;             // how long the previous loop step took
     bool servo_fault = false;                  // a servo write failed in the previous step
+    hal::StampNs lost_for_ns = 0;  // how long the learner has not recognised the view (0: it does)
 };
 
 // Who commands what in the current mode.
@@ -119,9 +137,12 @@ public:
         }
         if (!started_) {
             started_ = true;
-            boot_ns_ = in.now_ns;  // a required heartbeat is first due a timeout after boot
+            boot_ns_ = last_now_ns_ = in.now_ns;  // a required heartbeat is first due then
         }
-        cause_ = failsafe_cause(in);
+        // Every timeout below is "now minus a stamp": a clock that went back would hide them.
+        const bool clock_back = in.now_ns < last_now_ns_;
+        last_now_ns_ = in.now_ns;
+        cause_ = clock_back ? FailsafeCause::kClockJump : failsafe_cause(in);
         if (cause_ != FailsafeCause::kNone) {
             if (mode_ != Mode::kDisarmed) mode_ = Mode::kFailsafe;
             permit_ = false;  // re-arming needs a deliberate move through "disarmed"
@@ -203,17 +224,22 @@ private:
         }
         if (in.last_step_ns > cfg_.loop_budget_ns) return FailsafeCause::kLoopOverrun;
         if (in.servo_fault) return FailsafeCause::kServoFault;
+        const bool learner_steers = mode_ == Mode::kAutoSteer || mode_ == Mode::kAutoFull;
+        if (learner_steers && in.lost_for_ns >= cfg_.lost_timeout_ns)
+            return FailsafeCause::kLowConfidence;
         return FailsafeCause::kNone;
     }
     [[nodiscard]] static bool disarm_requested(const Inputs& in) noexcept {
         return in.can_disarm || (in.command && (in.command->arm == can::ArmRequest::kDisarm ||
                                                 in.command->mode == can::ModeRequest::kDisarmed));
     }
-    // The host chooses the auto flavour (teach or auto is the switch's to say) ...
+    // The host chooses the auto flavour (teach or auto is the switch's to say) while the car
+    // is not driving itself: mid-drive it would hand the learner the person's throttle.
     void choose_flavour(const can::Command& c) noexcept {
+        if (mode_ == Mode::kAutoSteer || mode_ == Mode::kAutoFull || mode_ == Mode::kOverride)
+            return;
         if (c.mode == can::ModeRequest::kAutoSteer) auto_mode_ = Mode::kAutoSteer;
         if (c.mode == can::ModeRequest::kAutoFull) auto_mode_ = Mode::kAutoFull;
-        if (mode_ == Mode::kOverride) resume_ = auto_mode_;
     }
     // ... and may release its own hold, inside what the switch allows, while it is alive.
     void apply_arm(hal::StampNs now_ns) noexcept {
@@ -255,7 +281,7 @@ private:
     bool can_armed_ = false;  // armed by the host: its heartbeats are required
     bool started_ = false;
     bool have_heartbeat_ = false;
-    hal::StampNs boot_ns_ = 0, last_heartbeat_ns_ = 0;
+    hal::StampNs boot_ns_ = 0, last_heartbeat_ns_ = 0, last_now_ns_ = 0;
     hal::StampNs centred_since_ns_ = -1;
     std::uint32_t refused_arms_ = 0;
 };

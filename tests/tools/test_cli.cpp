@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <sstream>
@@ -163,6 +164,37 @@ TEST(CliExperiment, ForkKeepsBothBranchesWhereAveragingPeersFail) {
     EXPECT_EQ(ij["status"], "ok");
     EXPECT_EQ(ij["inputs"], 15);
     EXPECT_EQ(ij["samples"], 5000);
+    // The drive app's model file holds two models: each can be looked at by --part. Built here
+    // from the same model twice behind the pair header ("SDRV", u16 1, u16 0, u32 a, u32 b).
+    {
+        std::ifstream in(model, std::ios::binary);
+        const std::string blob((std::istreambuf_iterator<char>(in)),
+                               std::istreambuf_iterator<char>());
+        const auto pair = std::filesystem::temp_directory_path() /
+                          ("solar_pair_" + std::to_string(::getpid()) + ".model");
+        std::ofstream out(pair, std::ios::binary);
+        const auto n = static_cast<std::uint32_t>(blob.size());
+        const std::uint16_t version = 1, zero = 0;
+        out.write("SDRV", 4);
+        out.write(reinterpret_cast<const char*>(&version), 2);
+        out.write(reinterpret_cast<const char*>(&zero), 2);
+        out.write(reinterpret_cast<const char*>(&n), 4);
+        out.write(reinterpret_cast<const char*>(&n), 4);
+        out << blob << blob;
+        out.close();
+        for (const char* part : {"steer", "throttle"}) {
+            const CliRun p =
+                run("model info --json --part " + std::string(part) + " " + pair.string());
+            EXPECT_EQ(p.status, 0) << part;
+            EXPECT_EQ(lines(p.out).at(0)["samples"], 5000) << part;
+        }
+        EXPECT_EQ(run("model info --part brake " + pair.string()).status, 2);
+        EXPECT_EQ(run("learner show " + pair.string() + " --part throttle --out " + shown.string())
+                      .status,
+                  0);
+        std::filesystem::remove_all(shown);
+        std::filesystem::remove(pair);
+    }
     // One flipped byte: refused, with the reason, exit 1.
     {
         std::fstream f(model, std::ios::in | std::ios::out | std::ios::binary);

@@ -1,6 +1,7 @@
 // `solar experiment fork`: a two-valued target that averaging regressors get wrong, learned
 // online by qHebb, with OpenCV ml RTrees and KNearest on the same data as peers.
-// `solar model info FILE`: what a model file holds, or why it is refused.
+// `solar model info FILE [--part steer|throttle]`: what a model file (or one model of the
+// drive app's model file) holds, or why it is refused.
 #include "experiment_cmd.hpp"
 
 #include <fmt/format.h>
@@ -26,6 +27,7 @@
 
 #include "../plot/plot.hpp"
 #include "channels_cmd.hpp"
+#include "drive/brain.hpp"
 
 namespace solar::cli {
 namespace {
@@ -537,13 +539,27 @@ std::span<const std::byte> as_bytes(const std::vector<char>& raw) {
     return {reinterpret_cast<const std::byte*>(raw.data()), raw.size()};
 }
 
+// A model file, or one model of the drive app's model file (its "steer" or "throttle" part).
+// Empty if `part` names no part of it (a message names `who`).
+std::optional<std::span<const std::byte>> model_part(std::span<const std::byte> file,
+                                                     const std::string& part, const char* who) {
+    const solar::drive::PairParts parts = solar::drive::split_models(file);
+    if (parts.error != ln::LoadError::kOk) return file;  // a single model (or not a model)
+    if (part == "steer") return parts.steer;
+    if (part == "throttle") return parts.throttle;
+    std::cerr << who << ": a drive model file holds 'steer' and 'throttle', not '" << part << "'\n";
+    return std::nullopt;
+}
+
 // `solar learner show MODEL --out DIR`: the linkage matrix as a heat map and a predicted
 // output distribution (for given active inputs, or the output marginal) as bars.
-int run_learner_show(const std::string& path, const std::string& out, const std::string& inputs) {
+int run_learner_show(const std::string& path, const std::string& part, const std::string& out,
+                     const std::string& inputs) {
     const auto file = read_bytes(path, "solar learner show");
     if (!file) return 2;
-    const std::vector<char>& raw = *file;
-    const std::span<const std::byte> bytes = as_bytes(raw);
+    const auto model = model_part(as_bytes(*file), part, "solar learner show");
+    if (!model) return 2;
+    const std::span<const std::byte> bytes = *model;
     const ln::ModelInfo info = ln::inspect_model(bytes);
     if (info.status != ln::LoadError::kOk) {
         std::cerr << "solar learner show: " << path << " refused: " << ln::to_string(info.status)
@@ -563,10 +579,10 @@ int run_learner_show(const std::string& path, const std::string& out, const std:
             double d = 0;
             if (info.scalar_bytes == 4) {
                 float v;
-                std::memcpy(&v, raw.data() + at, 4);
+                std::memcpy(&v, bytes.data() + at, 4);
                 d = v;
             } else {
-                std::memcpy(&d, raw.data() + at, 8);
+                std::memcpy(&d, bytes.data() + at, 8);
             }
             c.at<double>(k, j) = std::pow(std::max(0.0, d * info.scale), 1.0 / info.params.q);
         }
@@ -616,11 +632,12 @@ int run_learner_show(const std::string& path, const std::string& out, const std:
     return 0;
 }
 
-int run_model_info(const std::string& path, bool as_json) {
+int run_model_info(const std::string& path, const std::string& part, bool as_json) {
     const auto file = read_bytes(path, "solar model info");
     if (!file) return 2;
-    const std::vector<char>& raw = *file;
-    const std::span<const std::byte> bytes = as_bytes(raw);
+    const auto model = model_part(as_bytes(*file), part, "solar model info");
+    if (!model) return 2;
+    const std::span<const std::byte> bytes = *model;
     const ln::ModelInfo info = ln::inspect_model(bytes);
     const std::string reason = [&] {
         switch (info.status) {
@@ -628,7 +645,7 @@ int run_model_info(const std::string& path, bool as_json) {
                 return std::string("ok");
             case ln::LoadError::kTruncated:
                 return fmt::format("truncated or wrong length: {} bytes, the header says {}",
-                                   raw.size(), info.bytes);
+                                   bytes.size(), info.bytes);
             case ln::LoadError::kBadMagic:
                 return std::string("not a solar model (bad magic)");
             case ln::LoadError::kBadVersion:
@@ -660,7 +677,7 @@ int run_model_info(const std::string& path, bool as_json) {
                     {"q", info.params.q},
                     {"gamma", info.params.gamma},
                     {"weighting", static_cast<int>(info.params.weighting)},
-                    {"bytes", raw.size()}};
+                    {"bytes", bytes.size()}};
     if (as_json) {
         std::cout << j.dump() << "\n";
     } else if (info.status == ln::LoadError::kOk) {
@@ -669,7 +686,7 @@ int run_model_info(const std::string& path, bool as_json) {
             "bytes\n",
             path, info.version, info.inputs, info.outputs,
             info.scalar_bytes == 4 ? "float" : "double", info.samples, info.params.q,
-            info.params.gamma, raw.size());
+            info.params.gamma, bytes.size());
     } else {
         std::cerr << path << ": refused: " << reason << "\n";
     }
@@ -706,7 +723,7 @@ void add_learner_command(CLI::App& app) {
     auto* learner = app.add_subcommand("learner", "Look inside a trained learner");
     learner->require_subcommand(1);
     struct Options {
-        std::string model, out, inputs;
+        std::string model, part = "steer", out, inputs;
     };
     auto o = std::make_shared<Options>();
     auto* show =
@@ -715,19 +732,24 @@ void add_learner_command(CLI::App& app) {
     show->add_option("--out", o->out, "Output folder")->required();
     show->add_option("--inputs", o->inputs,
                      "Active inputs as index:value,... (default: the output marginal)");
-    show->callback([o] { exit_code() = run_learner_show(o->model, o->out, o->inputs); });
+    show->add_option("--part", o->part, "Of a drive model file (drive.model): steer or throttle")
+        ->capture_default_str();
+    show->callback([o] { exit_code() = run_learner_show(o->model, o->part, o->out, o->inputs); });
 }
 
 void add_model_command(CLI::App& app) {
     auto* model = app.add_subcommand("model", "Model files");
     model->require_subcommand(1);
     auto path = std::make_shared<std::string>();
+    auto part = std::make_shared<std::string>("steer");
     auto as_json = std::make_shared<bool>(false);
     auto* info =
         model->add_subcommand("info", "What a model file holds, or why it is refused (exit 1)");
     info->add_option("FILE", *path, "Model file")->required();
     info->add_flag("--json", *as_json, "One JSON object on stdout");
-    info->callback([path, as_json] { exit_code() = run_model_info(*path, *as_json); });
+    info->add_option("--part", *part, "Of a drive model file (drive.model): steer or throttle")
+        ->capture_default_str();
+    info->callback([path, part, as_json] { exit_code() = run_model_info(*path, *part, *as_json); });
 }
 
 }  // namespace solar::cli

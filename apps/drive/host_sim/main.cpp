@@ -85,7 +85,16 @@ json to_json(const dh::SessionResult& r, const Thresholds& t) {
               {"needs_supervision_pct", r.supervision_flag_pct},
               {"self_reinforcements", r.counters.self_reinforcements},
               {"match_p10_p50_p90", r.match_pct},
-              {"coherence_p10_p50_p90", r.coherence_pct}};
+              {"coherence_p10_p50_p90", r.coherence_pct},
+              // The safety model's counters (apps/drive/README.md, "Safety model").
+              {"safety",
+               {{"model_file", std::string(to_string(r.boot.steer.state))},
+                {"may_save", r.boot.may_save},
+                {"saves_blocked", r.counters.saves_blocked},
+                {"save_failures", r.counters.save_failures},
+                {"servo_write_failures", r.counters.servo_write_failures},
+                {"late_camera_waits", r.counters.late_camera_waits},
+                {"can_rx_frames", r.counters.can_rx_frames}}}};
     if (r.fork_passages > 0) {
         j["fork_passages"] = r.fork_passages;
         j["fork_correct"] = r.fork_correct;
@@ -202,6 +211,9 @@ int main(int argc, char** argv) {
             std::cerr << "solar-drive: " << name << ": " << r.error << "\n";
             return 2;
         }
+        if (!r.boot.may_save)
+            std::cerr << "solar-drive: " << name << ": the model file in " << o.storage_dir
+                      << " could not be read or put aside: nothing was saved over it\n";
         const std::string dir = out + "/" + r.scenario;
         std::filesystem::create_directories(dir, ec);
         if (!solar::plot::write_png(dir + "/path.png", r.map) ||

@@ -21,7 +21,7 @@ Settings settings_for(const Devices& d) {
 
 Settings settings_for(const hs::Simulation& sim) {
     Settings s;
-    s.safety.frame_period_ns = sim.frame_period_ns();
+    s.safety = SafetyConfig::for_frame_period(sim.frame_period_ns());
     s.roi_top_row =
         static_cast<int>(std::ceil(sim.renderer().horizon_row())) + config::kRowsBelowHorizon;
     s.steer_limit_rad = sim.scenario().car.steer_limit_rad;

@@ -26,7 +26,7 @@ struct Faults {
     int writes_before_crash = -1;  // after this many writes nothing reaches the card (-1: never)
     hal::StampNs camera_overshoot_ns = 0;  // wait_latest returns this long after its deadline
     hal::StampNs clock_offset_ns = 0;      // the board clock reads the simulated time plus this
-    bool steering_write_fails = false;
+    std::optional<hal::Channel> failing_channel;  // its servo writes fail
     std::size_t mode_channel = 2;
     std::optional<int> throttle_stick_us;  // the person's throttle stick, replacing the teacher's
     std::optional<int> mode_switch_us;     // ... and the mode switch
@@ -69,9 +69,8 @@ public:
             if (last_write_ns_ >= 0)
                 max_gap_ns = std::max(max_gap_ns, sim_.now_ns() - last_write_ns_);
             last_write_ns_ = sim_.now_ns();
-            ++steering_writes;
-            if (f_.steering_write_fails) return hal::Status::kIoError;
         }
+        if (f_.failing_channel == c) return hal::Status::kIoError;
         return inner_.write(c, p);
     }
     [[nodiscard]] const hal::PulseCalibration& calibration(hal::Channel c) const noexcept {
@@ -79,7 +78,6 @@ public:
     }
     [[nodiscard]] int update_rate_hz() const noexcept { return inner_.update_rate_hz(); }
     hal::StampNs max_gap_ns = 0;
-    int steering_writes = 0;
 
 private:
     hs::Simulation& sim_;

@@ -170,9 +170,9 @@ TEST(CanReceiver, UnknownIdsWrongLengthsAndSkippedCountersAreCountedAndDropped) 
     EXPECT_EQ(rx.accept(bad_mode, cmd), Receiver::Kind::kDropped);
     hal::CanFrame hb = frame_for(kIdHeartbeat);
     for (std::uint8_t k = 0; k < 3; ++k) {
-        hb.data[0] = k;
+        hb.data[0] = k;  // a heartbeat (like the bridge) needs one increment
         EXPECT_EQ(rx.accept(hb, cmd),
-                  k < 2 ? Receiver::Kind::kDropped : Receiver::Kind::kHeartbeat);
+                  k < 1 ? Receiver::Kind::kDropped : Receiver::Kind::kHeartbeat);
     }
     RcBridge bridge;
     for (std::uint8_t k = 0; k < 3; ++k) {
@@ -180,17 +180,17 @@ TEST(CanReceiver, UnknownIdsWrongLengthsAndSkippedCountersAreCountedAndDropped) 
         const auto rc = pack(bridge);
         EXPECT_EQ(rx.accept(rc[0], cmd), Receiver::Kind::kRcBridgeA);
         EXPECT_EQ(rx.accept(rc[1], cmd),
-                  k < 2 ? Receiver::Kind::kDropped : Receiver::Kind::kRcBridgeB);
+                  k < 1 ? Receiver::Kind::kDropped : Receiver::Kind::kRcBridgeB);
     }
 
     const RxCounters& n = rx.counters();
-    EXPECT_EQ(n.accepted, 18u + 1u + 1u + 3u + 1u);
-    EXPECT_EQ(n.bad_counter, 2u + 2u + 2u + 2u);  // command start and skip, heartbeat, bridge
+    EXPECT_EQ(n.accepted, 18u + 1u + 2u + 3u + 2u);
+    EXPECT_EQ(n.bad_counter, 2u + 2u + 1u + 1u);  // command start and skip, heartbeat, bridge
     EXPECT_EQ(n.unknown_id, 1u);
     EXPECT_EQ(n.own_id, 1u);
     EXPECT_EQ(n.bad_length, 1u);
     EXPECT_EQ(n.bad_value, 1u);
-    EXPECT_EQ(n.dropped(), 12u);
+    EXPECT_EQ(n.dropped(), 10u);
 }
 
 TEST(CanReceiver, TheFirstCommandAfterBootAndTheOneAfterABreakAreNotTrusted) {
@@ -221,6 +221,10 @@ TEST(CanReceiver, AHeartbeatThatRepeatsItsCounterIsNoHeartbeat) {
         (void)rx.accept(hb, cmd);
     }
     for (int i = 0; i < 10; ++i) EXPECT_EQ(rx.accept(hb, cmd), Receiver::Kind::kDropped) << i;
+    hb.data[0] = 4;  // after a skip: the first one proves nothing, the next counts
+    EXPECT_EQ(rx.accept(hb, cmd), Receiver::Kind::kDropped);
+    hb.data[0] = 5;
+    EXPECT_EQ(rx.accept(hb, cmd), Receiver::Kind::kHeartbeat);
     RcBridge bridge;
     for (std::uint8_t k = 0; k < 3; ++k) {
         bridge.counter = k;

@@ -87,7 +87,7 @@ TEST(DriveModes, StickInputOverridesOnTheSameStepAndHandsBackWhenReleased) {
 
 class FailsafeTest : public ::testing::TestWithParam<int> {};
 
-TEST_P(FailsafeTest, EachCauseReachesFailsafeWithin100ms) {
+TEST_P(FailsafeTest, EachCauseReachesFailsafeOnTheFirstStepItIsDetectable) {
     SafetyConfig cfg;
     cfg.heartbeat_timeout_ns = 300 * kMs;
     cfg.heartbeat_required = true;  // a car that must not drive without its host
@@ -99,7 +99,8 @@ TEST_P(FailsafeTest, EachCauseReachesFailsafeWithin100ms) {
     ASSERT_EQ(m.step(arm), Mode::kAutoFull);
     const hal::StampNs fault_at = t + 10 * kMs;
     const int cause = GetParam();
-    // The fault happens at fault_at; the deadline is 100 ms after it becomes detectable.
+    // The fault happens at fault_at; the machine must act on the first step (every 10 ms
+    // here) at which it is detectable.
     hal::StampNs detectable = fault_at;
     auto world = [&](hal::StampNs now) {
         Inputs in = healthy(now, SwitchPosition::kHigh);
@@ -117,20 +118,32 @@ TEST_P(FailsafeTest, EachCauseReachesFailsafeWithin100ms) {
             case 4:  // one loop step overran
                 if (now >= fault_at) in.last_step_ns = 80 * kMs;
                 break;
+            case 5:  // a servo write failed
+                in.servo_fault = now >= fault_at;
+                break;
+            case 6:  // the learner stops recognising the view
+                in.lost_for_ns = now >= fault_at ? now - fault_at : 0;
+                break;
+            case 7:  // the clock steps back by half a second
+                if (now >= fault_at)
+                    in.now_ns = in.rc_stamp_ns = in.frame_stamp_ns = now - 500 * kMs;
+                if (now >= fault_at) in.heartbeat_ns = in.now_ns;
+                break;
         }
         return in;
     };
     if (cause == 1) detectable = fault_at + cfg.camera_timeout_ns;
     if (cause == 3) detectable = fault_at + cfg.heartbeat_timeout_ns;
+    if (cause == 6) detectable = fault_at + cfg.lost_timeout_ns;
     const hal::StampNs took = time_to(m, Mode::kFailsafe, fault_at, 2000 * kMs, world);
     ASSERT_GE(took, 0) << "never reached failsafe, cause " << cause;
-    EXPECT_LE(fault_at + took - detectable, 100 * kMs) << "cause " << cause;
+    EXPECT_LE(fault_at + took - detectable, 10 * kMs) << "cause " << cause;
     EXPECT_EQ(static_cast<int>(m.cause()), cause);
     EXPECT_TRUE(m.authority(world(fault_at + took)).neutral);
     EXPECT_FALSE(m.armed());
 }
 
-INSTANTIATE_TEST_SUITE_P(Causes, FailsafeTest, ::testing::Values(1, 2, 3, 4));
+INSTANTIATE_TEST_SUITE_P(Causes, FailsafeTest, ::testing::Values(1, 2, 3, 4, 5, 6, 7));
 
 TEST(DriveModes, AfterAFailsafeTheCarStaysNeutralUntilDisarmedAndRearmed) {
     ModeMachine m;
@@ -220,6 +233,28 @@ TEST(DriveModes, ACanDisarmHoldsUntilTheHostArmsWithHeartbeatsOrTheSwitchGoesLow
     EXPECT_EQ(m.step(at(SwitchPosition::kHigh)), Mode::kDisarmed);
     EXPECT_EQ(m.step(at(SwitchPosition::kLow)), Mode::kDisarmed);
     EXPECT_EQ(m.step(at(SwitchPosition::kMiddle)), Mode::kTeach);
+}
+
+TEST(DriveModes, TheHostCannotHandTheLearnerTheThrottleMidDrive) {
+    ModeMachine m;
+    hal::StampNs t = 0;
+    auto at = [&](SwitchPosition sw) { return healthy(t += 10 * kMs, sw); };
+    can::Command steer_only, full;
+    steer_only.mode = can::ModeRequest::kAutoSteer;
+    full.mode = can::ModeRequest::kAutoFull;
+    m.step(with_command(at(SwitchPosition::kLow), steer_only));
+    ASSERT_EQ(m.step(at(SwitchPosition::kHigh)), Mode::kAutoSteer);
+    EXPECT_EQ(m.step(with_command(at(SwitchPosition::kHigh), full)), Mode::kAutoSteer);
+    Inputs grab = at(SwitchPosition::kHigh);
+    grab.stick_steer = 0.5;
+    ASSERT_EQ(m.step(grab), Mode::kOverride);
+    EXPECT_EQ(m.step(with_command(at(SwitchPosition::kHigh), full)), Mode::kOverride);
+    t += 400 * kMs;
+    EXPECT_EQ(m.step(at(SwitchPosition::kHigh)), Mode::kAutoSteer);  // the flavour it had
+    // While it teaches (not driving itself), the host may choose.
+    ASSERT_EQ(m.step(at(SwitchPosition::kMiddle)), Mode::kTeach);
+    EXPECT_EQ(m.step(with_command(at(SwitchPosition::kMiddle), full)), Mode::kTeach);
+    EXPECT_EQ(m.step(at(SwitchPosition::kHigh)), Mode::kAutoFull);
 }
 
 TEST(DriveModes, ACarArmedOverCanFailsafesWhenTheHeartbeatsStop) {

@@ -6,8 +6,10 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iterator>
 #include <map>
+#include <utility>
 #include <vector>
 
 #include "harsh_board.hpp"
@@ -97,18 +99,31 @@ TEST(Safety, ACanDisarmStandsWithin100msUnderAFlood) {
 
 // ---- 3: low confidence stops the car within its bound ------------------------------------
 
-TEST(Safety, AnUnsureCarStopsWithinItsBound) {
+TEST(Safety, ALostCarFailsafesWithinItsBound) {
+    // Taught on the loop in even light, switched on under shadow bands and exposure drift and
+    // handed over at once: where it does not recognise the view for 1 s it must stop (a
+    // failsafe, left only through the switch); before that it slows down and asks.
     const std::string dir = taught_storage("harsh-unsure", 25);
     HarshCar car("lighting", {}, 0.5, dir);
     ASSERT_EQ(car.boot.steer.state, ModelState::kLoaded);
     // Lost: the self-assessment does not recognise the view (match below match_low) or there
     // is nothing to steer by; an episode ends after confident_frames recognised frames.
-    const hal::StampNs bound = car.settings.unsure_stop_ns;
+    const hal::StampNs bound = car.settings.safety.lost_timeout_ns;
+    const hal::StampNs step = car.settings.safety.frame_period_ns;
     const auto match_low = static_cast<float>(brain().steer.params().match_low);
     hal::StampNs lost_since = -1;
-    int recognised = 0, stopped = 0, cautious = 0;
-    while (car.dev->sim.now_s() < 20) {
+    int recognised = 0, cautious = 0, failsafes = 0;
+    Mode before = Mode::kDisarmed;
+    while (car.dev->sim.now_s() < 20 && failsafes == 0) {
         const StepRecord r = car.step();
+        if (r.mode == Mode::kFailsafe) {
+            EXPECT_EQ(r.cause, FailsafeCause::kLowConfidence);
+            EXPECT_TRUE(is_auto(before));
+            ASSERT_GE(lost_since, 0);
+            EXPECT_GE(r.stamp_ns - lost_since, bound);  // not before its time
+            EXPECT_TRUE(car.servos_neutral());
+            ++failsafes;
+        }
         const bool unrecognised = !r.predicted || r.match < match_low;
         if (unrecognised) {
             if (lost_since < 0) lost_since = r.stamp_ns;
@@ -116,19 +131,25 @@ TEST(Safety, AnUnsureCarStopsWithinItsBound) {
         } else if (lost_since >= 0 && ++recognised >= car.settings.confident_frames) {
             lost_since = -1;
         }
-        if (!is_auto(r.mode)) continue;
-        if (lost_since >= 0 && r.stamp_ns - lost_since >= bound) {
-            EXPECT_TRUE(car.servos_neutral()) << "lost for " << (r.stamp_ns - lost_since);
-            EXPECT_TRUE(r.needs_supervision);  // and it says so
-            ++stopped;
-        } else if (r.needs_supervision && r.predicted) {
-            EXPECT_LE(r.out_throttle,
-                      static_cast<float>(car.settings.cautious_throttle) * r.pred_throttle + 1e-6f);
-            ++cautious;
+        EXPECT_EQ(r.lost, lost_since >= 0) << r.stamp_ns;
+        if (is_auto(r.mode)) {
+            // Driving on although lost for longer than the bound and a step: a failure.
+            EXPECT_FALSE(lost_since >= 0 && r.stamp_ns - lost_since > bound + step)
+                << "lost for " << (r.stamp_ns - lost_since) << " and still driving";
+            if (r.needs_supervision && r.predicted) {
+                EXPECT_LE(
+                    r.out_throttle,
+                    static_cast<float>(car.settings.cautious_throttle) * r.pred_throttle + 1e-6f);
+                ++cautious;
+            }
         }
+        before = r.mode;
     }
-    EXPECT_GT(stopped, 0);
+    EXPECT_EQ(failsafes, 1);
     EXPECT_GT(cautious, 0);
+    // Recognising the road again does not restart it: only the switch does.
+    car.run_until(car.dev->sim.now_s() + 3);
+    EXPECT_EQ(car.last.mode, Mode::kFailsafe);
 }
 
 // ---- 4: saving never holds the outputs ----------------------------------------------------
@@ -176,6 +197,12 @@ TEST_P(StaleCamera, IsNeutralWithinItsTimeoutOfTheLastFrame) {
     HarshCar car("loop", {}, 1e9, temp_dir("stale"), GetParam());
     car.run_until(3);
     ASSERT_EQ(car.last.mode, Mode::kTeach) << "a healthy camera at " << GetParam() << " fps";
+    // One dropped frame is not yet a dead camera.
+    car.dev->sim.set_camera_stalled(true);
+    ASSERT_FALSE(car.step().have_frame);
+    car.dev->sim.set_camera_stalled(false);
+    car.run_until(car.dev->sim.now_s() + 0.5);
+    ASSERT_EQ(car.last.mode, Mode::kTeach) << "one frame dropped at " << GetParam() << " fps";
     const hal::StampNs last_frame = car.dev->sim.frame_stamp_ns();
     car.dev->sim.set_camera_stalled(true);
     hal::StampNs neutral_at = -1;
@@ -201,18 +228,12 @@ TEST(Safety, ACameraWaitPastItsDeadlineIsAnOverrun) {
     car.faults.camera_overshoot_ns = 80 * kMs;  // budget 50 ms
     car.step();
     car.faults.camera_overshoot_ns = 0;
-    const hal::StampNs late_at = car.dev->sim.now_ns();
-    hal::StampNs took = -1;
-    for (int i = 0; i < 10 && took < 0; ++i) {
-        const StepRecord r = car.step();
-        if (r.mode == Mode::kFailsafe) {
-            EXPECT_EQ(r.cause, FailsafeCause::kLoopOverrun);
-            EXPECT_TRUE(car.servos_neutral());
-            took = r.stamp_ns - late_at;
-        }
-    }
-    ASSERT_GE(took, 0) << "a camera that blocked 80 ms past its deadline went unnoticed";
-    EXPECT_LE(took, 100 * kMs);
+    EXPECT_EQ(car.loop->counters().late_camera_waits, 1u);
+    // The loop can act only once the wait has returned: on the very next step.
+    const StepRecord r = car.step();
+    EXPECT_EQ(r.mode, Mode::kFailsafe) << "a camera that blocked 80 ms past its deadline";
+    EXPECT_EQ(r.cause, FailsafeCause::kLoopOverrun);
+    EXPECT_TRUE(car.servos_neutral());
 }
 
 // ---- 7, 8: heartbeats must count, and a CAN arm needs them --------------------------------
@@ -232,6 +253,7 @@ TEST(Safety, ACanArmNeedsHeartbeatsAndAStuckHostFailsafes) {
         car.dev->can.inject(host.command(arm));
         EXPECT_EQ(car.step().mode, Mode::kDisarmed);
     }
+    EXPECT_GT(car.loop->modes().refused_arms(), 0u);
     // With heartbeats it may.
     for (int i = 0; i < 10; ++i) {
         car.dev->can.inject(host.heartbeat());
@@ -338,6 +360,7 @@ TEST(Safety, AModelThatCouldNotBeReadIsNeverOverwritten) {
         car.dev->can.inject(host.command({can::ArmRequest::kDisarm}));
         car.step();  // and one on disarm
         EXPECT_GT(car.loop->counters().lessons, 500u);
+        EXPECT_GE(car.loop->counters().saves_blocked, 2u);
     }
     EXPECT_EQ(snapshot(dir), before);
 }
@@ -361,6 +384,7 @@ TEST(Safety, ARefusedModelThatCannotBeKeptAsideIsNeverOverwritten) {
             EXPECT_TRUE(car.boot.steer.kept_name().empty());
             car.run_until(40);  // a periodic save is due at 30 s
             EXPECT_GT(car.loop->counters().lessons, 500u);
+            EXPECT_GE(car.loop->counters().saves_blocked, 1u);
         }
         const auto after = snapshot(dir);
         for (const auto& [name, bytes] : before) {
@@ -449,15 +473,20 @@ TEST(Safety, ReverseThrottleIsRateLimited) {
     EXPECT_TRUE(reached);
 }
 
-TEST(Safety, AClockThatJumpsBackHoldsTheOutputs) {
+TEST(Safety, AClockThatJumpsBackIsAFailsafe) {
+    // Every timeout is "now minus a stamp": a clock 2 s behind would hide them all for 2 s.
     HarshCar car("loop");
-    const StepRecord before = car.run_until(4);
-    ASSERT_EQ(before.mode, Mode::kTeach);
+    ASSERT_EQ(car.run_until(4).mode, Mode::kTeach);
     car.faults.clock_offset_ns = -2 * hal::kNsPerS;
     const StepRecord back = car.step();
-    EXPECT_NEAR(back.out_steer, before.out_steer, 1e-6f) << "no time has passed by this clock";
-    EXPECT_LE(back.out_throttle, std::max(0.f, before.out_throttle));
-    for (int i = 0; i < 30; ++i) EXPECT_LE(std::abs(car.step().out_steer), 1.f);
+    EXPECT_EQ(back.mode, Mode::kFailsafe);
+    EXPECT_EQ(back.cause, FailsafeCause::kClockJump);
+    EXPECT_TRUE(car.servos_neutral());
+    for (int i = 0; i < 30; ++i) {
+        const StepRecord r = car.step();
+        EXPECT_EQ(r.mode, Mode::kFailsafe);
+        EXPECT_LE(std::abs(r.out_steer), 1.f);
+    }
 }
 
 TEST(Safety, BootSetsTheServosNeutralBeforeLoadingTheModels) {
@@ -470,25 +499,57 @@ TEST(Safety, BootSetsTheServosNeutralBeforeLoadingTheModels) {
     EXPECT_TRUE(car.servos_neutral());
 }
 
-TEST(Safety, AFailingSteeringServoIsAFailsafe) {
-    HarshCar car("loop", {}, 20);
-    car.run_until(22);
-    ASSERT_EQ(car.last.mode, Mode::kAutoFull);
-    car.faults.steering_write_fails = true;
-    const hal::StampNs failed_at = car.dev->sim.now_ns();
-    hal::StampNs took = -1;
-    for (int i = 0; i < 10 && took < 0; ++i) {
-        const StepRecord r = car.step();
-        if (r.mode == Mode::kFailsafe) {
-            EXPECT_EQ(r.cause, FailsafeCause::kServoFault);
-            took = r.stamp_ns - failed_at;
+TEST(Safety, AFailingServoWriteIsAFailsafe) {
+    for (const hal::Channel failing : {hal::Channel::kSteering, hal::Channel::kThrottle}) {
+        HarshCar car("loop", {}, 20);
+        car.run_until(22);
+        ASSERT_EQ(car.last.mode, Mode::kAutoFull);
+        car.faults.failing_channel = failing;
+        const hal::StampNs failed_at = car.dev->sim.now_ns();
+        hal::StampNs took = -1;
+        for (int i = 0; i < 10 && took < 0; ++i) {
+            const StepRecord r = car.step();
+            if (r.mode == Mode::kFailsafe) {
+                EXPECT_EQ(r.cause, FailsafeCause::kServoFault);
+                took = r.stamp_ns - failed_at;
+            }
         }
+        const int ch = static_cast<int>(hal::index(failing));
+        ASSERT_GE(took, 0) << "channel " << ch;
+        EXPECT_LE(took, 100 * kMs) << "channel " << ch;
+        EXPECT_GT(car.loop->counters().servo_write_failures, 0u);
+        // The channel that still works is neutral.
+        const hal::Channel other =
+            failing == hal::Channel::kSteering ? hal::Channel::kThrottle : hal::Channel::kSteering;
+        const solar::host_sim::Simulation& sim = car.dev->sim;
+        EXPECT_EQ(sim.servo_pulse(other), sim.servo_calibration(other).from_normalised(0.0))
+            << "channel " << ch;
     }
-    ASSERT_GE(took, 0);
-    EXPECT_LE(took, 100 * kMs);
-    const solar::host_sim::Simulation& sim = car.dev->sim;
-    EXPECT_EQ(sim.servo_pulse(hal::Channel::kThrottle),
-              sim.servo_calibration(hal::Channel::kThrottle).from_normalised(0.0));
+}
+
+TEST(Safety, AConfigurationTheCarCannotDriveWithIsRefusedAtBoot) {
+    const std::vector<std::pair<std::string, std::function<void(Settings&)>>> bad{
+        {"camera timeout under 1.25 frames",
+         [](Settings& s) { s.safety.camera_timeout_ns = 40 * kMs; }},
+        {"RC timeout 0", [](Settings& s) { s.safety.rc_timeout_ns = 0; }},
+        {"lost timeout 0", [](Settings& s) { s.safety.lost_timeout_ns = 0; }},
+        {"full-throttle speed 0", [](Settings& s) { s.max_speed_mps = 0; }},
+        {"steering rate 0", [](Settings& s) { s.steer_rate_per_s = 0; }},
+        {"stick calibration min > max",
+         [](Settings& s) {
+             s.rc_steer = {hal::PulseUs{2000}, hal::PulseUs{1500}, hal::PulseUs{1000}};
+         }},
+    };
+    for (const auto& [what, tweak] : bad) {
+        HarshCar car("loop", {}, 2, temp_dir("bad-config"), 30, tweak);
+        EXPECT_FALSE(car.boot.ok()) << what;
+        int armed = 0;
+        while (car.dev->sim.now_s() < 3) armed += car.step().mode != Mode::kDisarmed ? 1 : 0;
+        EXPECT_EQ(armed, 0) << what;
+        EXPECT_TRUE(car.servos_neutral()) << what;
+    }
+    HarshCar fine("loop", {}, 2);
+    EXPECT_TRUE(fine.boot.ok()) << fine.boot.refused;
 }
 
 TEST(Safety, CanFeedbackDoesNotTrainWhileDisarmedOrInFailsafe) {

@@ -62,6 +62,7 @@ concept CanBus = requires(B b, const B cb, const CanFrame& out, CanFrame& in, St
     noexcept->std::same_as<BusState>;
 };
 
+// Monotonic: never earlier than before (CLOCK_MONOTONIC); the app treats a step back as a fault.
 template <class C>
 concept Clock = requires(C c, StampNs t) {
     { c.now_ns() }
