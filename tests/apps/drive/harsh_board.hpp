@@ -31,6 +31,7 @@ struct Faults {
     std::optional<int> throttle_stick_us;  // the person's throttle stick, replacing the teacher's
     std::optional<int> mode_switch_us;     // ... and the mode switch
     bool whitelist_fails = false;
+    bool filters_fail = false;
 };
 
 class HarshClock {
@@ -109,6 +110,10 @@ public:
     hal::Status set_tx_whitelist(std::span<const std::uint32_t> ids) noexcept {
         if (f_.whitelist_fails) return hal::Status::kInvalidArgument;
         return hal::CanLoopback<512>::set_tx_whitelist(ids);
+    }
+    hal::Status set_filters(std::span<const hal::CanFilter> filters) noexcept {
+        if (f_.filters_fail) return hal::Status::kIoError;
+        return hal::CanLoopback<512>::set_filters(filters);
     }
 
 private:

@@ -167,6 +167,19 @@ Inputs with_command(Inputs in, can::Command c, bool heartbeat = true) {
 }
 const can::Command kArmAuto{can::ArmRequest::kArm, can::ModeRequest::kAutoFull};
 
+TEST(DriveModes, ASwitchMovedDuringAFailsafeDoesNotArmWhenItClears) {
+    ModeMachine m;
+    m.step(healthy(0, SwitchPosition::kLow));
+    for (hal::StampNs t = 10 * kMs; t < 50 * kMs; t += 10 * kMs) {
+        Inputs lost = healthy(t, SwitchPosition::kHigh);
+        lost.rc_valid = false;  // a fault while disarmed, the switch moved meanwhile
+        EXPECT_EQ(m.step(lost), Mode::kDisarmed);
+    }
+    EXPECT_EQ(m.step(healthy(50 * kMs, SwitchPosition::kHigh)), Mode::kDisarmed);
+    EXPECT_EQ(m.step(healthy(60 * kMs, SwitchPosition::kLow)), Mode::kDisarmed);
+    EXPECT_EQ(m.step(healthy(70 * kMs, SwitchPosition::kHigh)), Mode::kAutoFull);
+}
+
 TEST(DriveModes, SwitchLowIsDisarmedWhateverCanSays) {
     ModeMachine m;
     for (int i = 0; i < 10; ++i) {
@@ -245,6 +258,9 @@ TEST(DriveModes, TheHostCannotHandTheLearnerTheThrottleMidDrive) {
     m.step(with_command(at(SwitchPosition::kLow), steer_only));
     ASSERT_EQ(m.step(at(SwitchPosition::kHigh)), Mode::kAutoSteer);
     EXPECT_EQ(m.step(with_command(at(SwitchPosition::kHigh), full)), Mode::kAutoSteer);
+    can::Command teach;
+    teach.mode = can::ModeRequest::kTeach;  // teach or auto is the switch's to say
+    EXPECT_EQ(m.step(with_command(at(SwitchPosition::kHigh), teach)), Mode::kAutoSteer);
     Inputs grab = at(SwitchPosition::kHigh);
     grab.stick_steer = 0.5;
     ASSERT_EQ(m.step(grab), Mode::kOverride);

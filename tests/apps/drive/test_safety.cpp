@@ -319,13 +319,17 @@ struct BusWithoutWhitelist {
 TEST(Safety, TheTransmitWhitelistIsPartOfTheBoardContract) {
     EXPECT_FALSE(hal::CanBus<BusWithoutWhitelist>);
     EXPECT_TRUE(hal::CanBus<hal::CanLoopback<>>);
-    Faults f;
-    f.whitelist_fails = true;
-    HarshCar car("loop", f, 2);
-    EXPECT_FALSE(car.boot.refused.empty());
-    int armed = 0;
-    while (car.dev->sim.now_s() < 4) armed += car.step().mode != Mode::kDisarmed ? 1 : 0;
-    EXPECT_EQ(armed, 0);
+    // A bus that refuses the whitelist, or to pass every frame to the receiver: no arming.
+    for (const bool whitelist : {true, false}) {
+        Faults f;
+        f.whitelist_fails = whitelist;
+        f.filters_fail = !whitelist;
+        HarshCar car("loop", f, 2);
+        EXPECT_FALSE(car.boot.refused.empty()) << (whitelist ? "whitelist" : "filters");
+        int armed = 0;
+        while (car.dev->sim.now_s() < 4) armed += car.step().mode != Mode::kDisarmed ? 1 : 0;
+        EXPECT_EQ(armed, 0) << (whitelist ? "whitelist" : "filters");
+    }
 }
 
 TEST(Safety, FramesWithOurIdsFromAnotherNodeAreFaults) {
