@@ -146,6 +146,7 @@ SessionResult run_session(const SessionOptions& o, Brain& brain, const StepHook&
         }
         const StepRecord r = loop->step();
         ++step;
+        if (r.mode == Mode::kFailsafe) ++res.failsafe_steps;
         if (hook) hook(*dev, *loop, r);
         if (rec) {
             if (r.have_frame && loop->frame()) rec->frame(*loop->frame());

@@ -76,6 +76,7 @@ struct SessionResult {
     // over the autonomous steps with a prediction.
     std::array<double, 3> match_pct{}, coherence_pct{};
     std::uint64_t lessons = 0, saves = 0;
+    std::uint64_t failsafe_steps = 0;  // steps in failsafe (a healthy car on its road has none)
     LoopCounters counters;
     std::vector<TracePoint> trace;
     cv::Mat map;      // top-down, path coloured by mode

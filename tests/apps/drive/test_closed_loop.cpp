@@ -30,7 +30,10 @@ dh::SessionResult drive(const std::string& scenario, std::optional<unsigned long
     o.auto_s = auto_s;
     o.storage_dir = temp_dir("closed-" + scenario);
     o.trace = false;
-    return dh::run_session(o, brain());
+    dh::SessionResult r = dh::run_session(o, brain());
+    // The safety model never stops a healthy car on its road (the lost failsafe included).
+    EXPECT_EQ(r.failsafe_steps, 0u) << scenario << ", " << seed_name(seed);
+    return r;
 }
 
 TEST(ClosedLoop, LoopTenLapsAfterSixtySecondsOfTeaching) {
