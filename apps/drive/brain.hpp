@@ -4,7 +4,6 @@
 // aside under another name or, if it cannot be, never overwritten.
 #pragma once
 
-#include <algorithm>
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -55,8 +54,8 @@ enum class ModelState : std::uint8_t { kLoaded, kAbsent, kRefused, kUnreadable }
 
 struct ModelReport {
     ModelState state = ModelState::kAbsent;
-    // Why it was refused; kOk in a refused file means this model was sound but its partner
-    // was not (a pair is loaded whole or not at all).
+    // Why it was refused (the file's fault, for both, if it is no pair at all); kOk in a
+    // refused file means this model was sound but its partner was not (a pair or nothing).
     learn::LoadError error = learn::LoadError::kOk;
     std::array<char, 64> kept_as{};  // where a refused file was put aside (empty: it could not be)
     [[nodiscard]] std::string_view kept_name() const noexcept { return kept_as.data(); }
@@ -143,7 +142,7 @@ PairReport load_models(S& storage, std::string_view name, Brain& b) noexcept {
     learn::LoadError steer_error = learn::LoadError::kOk, throttle_error = learn::LoadError::kOk;
     if (st == hal::Status::kOk) {
         const PairParts parts = split_models({b.buffer.data(), size});
-        steer_error = parts.error;
+        steer_error = throttle_error = parts.error;
         if (parts.error == learn::LoadError::kOk) {
             steer_error = detail::load_checked(b.steer, parts.steer, b.steer_scratch,
                                                config::learner_params());
@@ -156,7 +155,8 @@ PairReport load_models(S& storage, std::string_view name, Brain& b) noexcept {
         }
         b.reset();  // one of them may have loaded: a pair or nothing
     } else if (st == hal::Status::kOverflow) {
-        steer_error = learn::LoadError::kSizeMismatch;  // larger than any model of this build
+        b.reset();
+        steer_error = throttle_error = learn::LoadError::kSizeMismatch;  // larger than any we make
     } else {
         b.reset();
         r.steer.state = r.throttle.state = ModelState::kUnreadable;  // leave it where it is

@@ -8,7 +8,6 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
-#include <optional>
 #include <span>
 #include <string_view>
 
@@ -313,15 +312,16 @@ public:
         }
         if (f.id == kIdCommand) {
             const Command c = unpack_command(f);
+            const bool disarm = c.arm == ArmRequest::kDisarm || c.mode == ModeRequest::kDisarmed;
             if (static_cast<int>(c.arm) > 2 || static_cast<int>(c.mode) > 4 ||
                 static_cast<int>(c.feedback) > 2) {
                 ++counters_.bad_value;
-                return Kind::kDropped;
+                return disarm ? Kind::kDisarm : Kind::kDropped;  // the disarm still stands
             }
             const bool trusted = commands_.in_sequence(c.counter);
             command = c;
             if (!trusted) {
-                if (c.arm == ArmRequest::kDisarm || c.mode == ModeRequest::kDisarmed) {
+                if (disarm) {
                     ++counters_.accepted;
                     return Kind::kDisarm;
                 }

@@ -184,7 +184,12 @@ public:
         in.frame_stamp_ns = last_frame_ns_;
         in.last_step_ns = last_step_ns_;
         in.servo_fault = servo_fault_;
-        in.lost_for_ns = lost_ ? t0 - lost_since_ns_ : 0;  // as of the previous frame
+        // Lost for how long while the learner steered (as of the previous frame): counted from
+        // the episode's start or from when the learner last took the steering, if later.
+        const bool was_steering =
+            modes_.mode() == Mode::kAutoSteer || modes_.mode() == Mode::kAutoFull;
+        if (!was_steering) steering_since_ns_ = t0;
+        in.lost_for_ns = lost_ ? t0 - std::max(lost_since_ns_, steering_since_ns_) : 0;
         receive_can(in, t0);
         if (in.command) {
             route_ = in.command->route;
@@ -202,7 +207,7 @@ public:
 
         const bool features_ok = frame_ && b_.features.compute(view(*frame_), s_.roi_top_row);
         if (features_ok) predict(r);
-        update_confidence(r, t0);
+        update_confidence(r, features_ok, t0);
 
         // Outputs.
         double steer = 0, throttle = 0;
@@ -366,7 +371,7 @@ private:
         r.predicted = true;
     }
 
-    void update_confidence(StepRecord& r, hal::StampNs now_ns) noexcept {
+    void update_confidence(StepRecord& r, bool features_ok, hal::StampNs now_ns) noexcept {
         const learn::Params& p = b_.steer.params();
         const bool unrecognised = !r.predicted || r.match < static_cast<float>(p.match_low);
         const bool unsure = unrecognised || r.coherence < static_cast<float>(p.coherence_low);
@@ -378,8 +383,11 @@ private:
             if (sure_run_ >= s_.confident_frames) needs_supervision_ = false;
         }
         // A lost episode starts at its first unrecognised frame and ends after as many
-        // recognised ones in a row as clear the flag.
-        if (unrecognised) {
+        // recognised ones in a row as clear the flag. A step without a frame is neither (a
+        // silent camera is the camera timeout's).
+        if (!features_ok) {
+            // neither
+        } else if (unrecognised) {
             if (!lost_) lost_since_ns_ = now_ns;
             lost_ = true;
             recognised_run_ = 0;
@@ -540,7 +548,7 @@ private:
     bool needs_supervision_ = false;
     bool lost_ = false;
     int recognised_run_ = 0;
-    hal::StampNs lost_since_ns_ = 0;
+    hal::StampNs lost_since_ns_ = 0, steering_since_ns_ = 0;
     bool dirty_ = false;
     bool saving_ = false, save_wanted_ = false, may_save_ = true;
     bool servo_fault_ = false;

@@ -81,9 +81,19 @@ struct SafetyConfig {
         if (frame_period_ns <= 0) return "the frame period must be positive";
         if (camera_timeout_ns < frame_period_ns + frame_period_ns / 4)
             return "the camera timeout must be at least 1.25 frame periods";
-        if (rc_timeout_ns <= 0 || heartbeat_timeout_ns <= 0 || loop_budget_ns <= 0 ||
-            lost_timeout_ns <= 0 || override_release_ns < 0)
-            return "the RC, heartbeat, loop and lost timeouts must be positive";
+        // The safety model's bounds (apps/drive/README.md) hold for stricter values only.
+        if (rc_timeout_ns <= 0 || rc_timeout_ns > 100 * hal::kNsPerMs)
+            return "the RC timeout must be in (0, 100 ms]";
+        if (heartbeat_timeout_ns <= 0 || heartbeat_timeout_ns > 250 * hal::kNsPerMs)
+            return "the heartbeat timeout must be in (0, 250 ms]";
+        if (loop_budget_ns <= 0 || loop_budget_ns > 50 * hal::kNsPerMs)
+            return "the loop budget must be in (0, 50 ms]";
+        if (lost_timeout_ns <= 0 || lost_timeout_ns > hal::kNsPerS)
+            return "the lost timeout must be in (0, 1 s]";
+        if (camera_timeout_ns > for_frame_period(frame_period_ns).camera_timeout_ns)
+            return "the camera timeout must be at most 150 ms or 2.5 frame periods";
+        if (override_release_ns < 300 * hal::kNsPerMs)
+            return "the override hand-back must be at least 300 ms";
         if (!(stick_dead_band > 0 && stick_dead_band < 1)) return "the dead band must be in (0, 1)";
         return {};
     }
@@ -137,11 +147,12 @@ public:
         }
         if (!started_) {
             started_ = true;
-            boot_ns_ = last_now_ns_ = in.now_ns;  // a required heartbeat is first due then
+            boot_ns_ = latest_now_ns_ = in.now_ns;  // a required heartbeat is first due then
         }
-        // Every timeout below is "now minus a stamp": a clock that went back would hide them.
-        const bool clock_back = in.now_ns < last_now_ns_;
-        last_now_ns_ = in.now_ns;
+        // Every timeout below is "now minus a stamp": a clock that went back would hide them,
+        // for as long as it reads earlier than it once did (stamps of then lie in its future).
+        const bool clock_back = in.now_ns < latest_now_ns_;
+        if (!clock_back) latest_now_ns_ = in.now_ns;
         cause_ = clock_back ? FailsafeCause::kClockJump : failsafe_cause(in);
         if (cause_ != FailsafeCause::kNone) {
             if (mode_ != Mode::kDisarmed) mode_ = Mode::kFailsafe;
@@ -149,7 +160,7 @@ public:
             can_armed_ = false;
             return mode_;
         }
-        if (in.command) choose_flavour(*in.command);
+        if (in.command) choose_flavour(*in.command, in.mode_switch);
         if (in.mode_switch == SwitchPosition::kLow) {
             mode_ = Mode::kDisarmed;
             permit_ = true;
@@ -157,13 +168,13 @@ public:
             can_armed_ = false;
             return mode_;
         }
+        if (mode_ == Mode::kFailsafe) return mode_;  // causes cleared: neutral until switch low
         if (disarm_requested(in)) {
             mode_ = Mode::kDisarmed;
             hold_ = true;
             can_armed_ = false;
             return mode_;
         }
-        if (mode_ == Mode::kFailsafe) return mode_;  // causes cleared: neutral until switch low
         if (in.command && in.command->arm == can::ArmRequest::kArm) apply_arm(in.now_ns);
         if (!permit_ || hold_) {
             mode_ = Mode::kDisarmed;
@@ -233,11 +244,11 @@ private:
         return in.can_disarm || (in.command && (in.command->arm == can::ArmRequest::kDisarm ||
                                                 in.command->mode == can::ModeRequest::kDisarmed));
     }
-    // The host chooses the auto flavour (teach or auto is the switch's to say) while the car
-    // is not driving itself: mid-drive it would hand the learner the person's throttle.
-    void choose_flavour(const can::Command& c) noexcept {
-        if (mode_ == Mode::kAutoSteer || mode_ == Mode::kAutoFull || mode_ == Mode::kOverride)
-            return;
+    // The host chooses the auto flavour (teach or auto is the switch's to say) while the switch
+    // is not at auto: there it would hand the learner the person's throttle (mid-drive, or by
+    // a CAN disarm and arm).
+    void choose_flavour(const can::Command& c, SwitchPosition sw) noexcept {
+        if (sw == SwitchPosition::kHigh) return;
         if (c.mode == can::ModeRequest::kAutoSteer) auto_mode_ = Mode::kAutoSteer;
         if (c.mode == can::ModeRequest::kAutoFull) auto_mode_ = Mode::kAutoFull;
     }
@@ -281,7 +292,7 @@ private:
     bool can_armed_ = false;  // armed by the host: its heartbeats are required
     bool started_ = false;
     bool have_heartbeat_ = false;
-    hal::StampNs boot_ns_ = 0, last_heartbeat_ns_ = 0, last_now_ns_ = 0;
+    hal::StampNs boot_ns_ = 0, last_heartbeat_ns_ = 0, latest_now_ns_ = 0;
     hal::StampNs centred_since_ns_ = -1;
     std::uint32_t refused_arms_ = 0;
 };

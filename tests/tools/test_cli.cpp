@@ -164,35 +164,43 @@ TEST(CliExperiment, ForkKeepsBothBranchesWhereAveragingPeersFail) {
     EXPECT_EQ(ij["status"], "ok");
     EXPECT_EQ(ij["inputs"], 15);
     EXPECT_EQ(ij["samples"], 5000);
-    // The drive app's model file holds two models: each can be looked at by --part. Built here
-    // from the same model twice behind the pair header ("SDRV", u16 1, u16 0, u32 a, u32 b).
+    // The drive app's model file holds two models, each looked at by --part. Built here behind
+    // the pair header ("SDRV", u16 1, u16 0, u32 a, u32 b) from this model and a damaged copy,
+    // so the parts can be told apart.
     {
         std::ifstream in(model, std::ios::binary);
         const std::string blob((std::istreambuf_iterator<char>(in)),
                                std::istreambuf_iterator<char>());
+        std::string damaged = blob;
+        damaged[300] = static_cast<char>(damaged[300] ^ 0x7f);
         const auto pair = std::filesystem::temp_directory_path() /
                           ("solar_pair_" + std::to_string(::getpid()) + ".model");
-        std::ofstream out(pair, std::ios::binary);
-        const auto n = static_cast<std::uint32_t>(blob.size());
-        const std::uint16_t version = 1, zero = 0;
-        out.write("SDRV", 4);
-        out.write(reinterpret_cast<const char*>(&version), 2);
-        out.write(reinterpret_cast<const char*>(&zero), 2);
-        out.write(reinterpret_cast<const char*>(&n), 4);
-        out.write(reinterpret_cast<const char*>(&n), 4);
-        out << blob << blob;
-        out.close();
-        for (const char* part : {"steer", "throttle"}) {
-            const CliRun p =
-                run("model info --json --part " + std::string(part) + " " + pair.string());
-            EXPECT_EQ(p.status, 0) << part;
-            EXPECT_EQ(lines(p.out).at(0)["samples"], 5000) << part;
-        }
+        auto write_pair = [&](std::uint16_t version) {
+            std::ofstream out(pair, std::ios::binary);
+            const auto n = static_cast<std::uint32_t>(blob.size());
+            const std::uint16_t zero = 0;
+            out.write("SDRV", 4);
+            out.write(reinterpret_cast<const char*>(&version), 2);
+            out.write(reinterpret_cast<const char*>(&zero), 2);
+            out.write(reinterpret_cast<const char*>(&n), 4);
+            out.write(reinterpret_cast<const char*>(&n), 4);
+            out << blob << damaged;
+        };
+        write_pair(1);
+        const CliRun steer = run("model info --json " + pair.string());  // steer by default
+        EXPECT_EQ(steer.status, 0);
+        EXPECT_EQ(lines(steer.out).at(0)["samples"], 5000);
+        const CliRun throttle = run("model info --json --part throttle " + pair.string());
+        EXPECT_EQ(throttle.status, 1);
+        EXPECT_EQ(lines(throttle.out).at(0)["status"], "bad_checksum");
         EXPECT_EQ(run("model info --part brake " + pair.string()).status, 2);
-        EXPECT_EQ(run("learner show " + pair.string() + " --part throttle --out " + shown.string())
-                      .status,
-                  0);
+        EXPECT_EQ(run("model info --part steer " + model.string()).status, 2);  // not a pair
+        EXPECT_EQ(
+            run("learner show " + pair.string() + " --part steer --out " + shown.string()).status,
+            0);
         std::filesystem::remove_all(shown);
+        write_pair(7);  // a version this build does not read: refused, not taken for a model
+        EXPECT_EQ(run("model info " + pair.string()).status, 1);
         std::filesystem::remove(pair);
     }
     // One flipped byte: refused, with the reason, exit 1.

@@ -539,16 +539,29 @@ std::span<const std::byte> as_bytes(const std::vector<char>& raw) {
     return {reinterpret_cast<const std::byte*>(raw.data()), raw.size()};
 }
 
-// A model file, or one model of the drive app's model file (its "steer" or "throttle" part).
-// Empty if `part` names no part of it (a message names `who`).
-std::optional<std::span<const std::byte>> model_part(std::span<const std::byte> file,
-                                                     const std::string& part, const char* who) {
+// A model file, or one model (`part`: "steer", the default, or "throttle") of the drive app's
+// model file. On failure `exit_status` is set and a message names `who`: 1 for a damaged
+// drive model file (refused), 2 for a part it does not hold or a part asked of a single model.
+struct ModelPart {
+    std::span<const std::byte> bytes;
+    int exit_status = 0;
+};
+ModelPart model_part(std::span<const std::byte> file, const std::string& part, const char* who) {
     const solar::drive::PairParts parts = solar::drive::split_models(file);
-    if (parts.error != ln::LoadError::kOk) return file;  // a single model (or not a model)
-    if (part == "steer") return parts.steer;
-    if (part == "throttle") return parts.throttle;
+    if (parts.error == ln::LoadError::kBadMagic) {
+        if (part.empty()) return {file};  // a single model (or not a model at all)
+        std::cerr << who << ": --part is for a drive model file (drive.model)\n";
+        return {{}, 2};
+    }
+    if (parts.error != ln::LoadError::kOk) {
+        std::cerr << who << ": refused: a damaged drive model file (" << ln::to_string(parts.error)
+                  << ")\n";
+        return {{}, 1};
+    }
+    if (part.empty() || part == "steer") return {parts.steer};
+    if (part == "throttle") return {parts.throttle};
     std::cerr << who << ": a drive model file holds 'steer' and 'throttle', not '" << part << "'\n";
-    return std::nullopt;
+    return {{}, 2};
 }
 
 // `solar learner show MODEL --out DIR`: the linkage matrix as a heat map and a predicted
@@ -557,9 +570,9 @@ int run_learner_show(const std::string& path, const std::string& part, const std
                      const std::string& inputs) {
     const auto file = read_bytes(path, "solar learner show");
     if (!file) return 2;
-    const auto model = model_part(as_bytes(*file), part, "solar learner show");
-    if (!model) return 2;
-    const std::span<const std::byte> bytes = *model;
+    const ModelPart model = model_part(as_bytes(*file), part, "solar learner show");
+    if (model.exit_status != 0) return model.exit_status;
+    const std::span<const std::byte> bytes = model.bytes;
     const ln::ModelInfo info = ln::inspect_model(bytes);
     if (info.status != ln::LoadError::kOk) {
         std::cerr << "solar learner show: " << path << " refused: " << ln::to_string(info.status)
@@ -635,9 +648,9 @@ int run_learner_show(const std::string& path, const std::string& part, const std
 int run_model_info(const std::string& path, const std::string& part, bool as_json) {
     const auto file = read_bytes(path, "solar model info");
     if (!file) return 2;
-    const auto model = model_part(as_bytes(*file), part, "solar model info");
-    if (!model) return 2;
-    const std::span<const std::byte> bytes = *model;
+    const ModelPart model = model_part(as_bytes(*file), part, "solar model info");
+    if (model.exit_status != 0) return model.exit_status;
+    const std::span<const std::byte> bytes = model.bytes;
     const ln::ModelInfo info = ln::inspect_model(bytes);
     const std::string reason = [&] {
         switch (info.status) {
@@ -723,7 +736,7 @@ void add_learner_command(CLI::App& app) {
     auto* learner = app.add_subcommand("learner", "Look inside a trained learner");
     learner->require_subcommand(1);
     struct Options {
-        std::string model, part = "steer", out, inputs;
+        std::string model, part, out, inputs;
     };
     auto o = std::make_shared<Options>();
     auto* show =
@@ -732,8 +745,8 @@ void add_learner_command(CLI::App& app) {
     show->add_option("--out", o->out, "Output folder")->required();
     show->add_option("--inputs", o->inputs,
                      "Active inputs as index:value,... (default: the output marginal)");
-    show->add_option("--part", o->part, "Of a drive model file (drive.model): steer or throttle")
-        ->capture_default_str();
+    show->add_option("--part", o->part,
+                     "Of a drive model file (drive.model): steer (default) or throttle");
     show->callback([o] { exit_code() = run_learner_show(o->model, o->part, o->out, o->inputs); });
 }
 
@@ -741,14 +754,14 @@ void add_model_command(CLI::App& app) {
     auto* model = app.add_subcommand("model", "Model files");
     model->require_subcommand(1);
     auto path = std::make_shared<std::string>();
-    auto part = std::make_shared<std::string>("steer");
+    auto part = std::make_shared<std::string>();
     auto as_json = std::make_shared<bool>(false);
     auto* info =
         model->add_subcommand("info", "What a model file holds, or why it is refused (exit 1)");
     info->add_option("FILE", *path, "Model file")->required();
     info->add_flag("--json", *as_json, "One JSON object on stdout");
-    info->add_option("--part", *part, "Of a drive model file (drive.model): steer or throttle")
-        ->capture_default_str();
+    info->add_option("--part", *part,
+                     "Of a drive model file (drive.model): steer (default) or throttle");
     info->callback([path, part, as_json] { exit_code() = run_model_info(*path, *part, *as_json); });
 }
 

@@ -248,6 +248,9 @@ TEST(CanReceiver, ADisarmIsHonouredWhateverItsCounter) {
     Command arm{ArmRequest::kArm};
     arm.counter = 2;
     EXPECT_EQ(rx.accept(pack(arm), cmd), Receiver::Kind::kDropped);
+    hal::CanFrame odd = pack(disarm);
+    odd.data[2] = 3;  // FEEDBACK 3: undefined, but the frame still carries the disarm
+    EXPECT_EQ(rx.accept(odd, cmd), Receiver::Kind::kDisarm);
     hal::CanFrame short_disarm = pack(disarm);
     short_disarm.dlc = 2;  // not this protocol's command
     EXPECT_EQ(rx.accept(short_disarm, cmd), Receiver::Kind::kDropped);

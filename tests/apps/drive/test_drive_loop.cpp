@@ -257,15 +257,13 @@ TEST(DriveLoop, AnUnsureCarAsksForHelpSlowsDownAndStopsWithNothingToSteerBy) {
     // Taught on the loop in even light, then switched on under shadow bands and exposure drift
     // and handed over at once: its self-assessment must say it is unsure.
     const std::string dir = taught_storage("unsure", 25);
-    SafetyConfig safety;
-    safety.lost_timeout_ns = 3600 * hal::kNsPerS;  // the lost failsafe has its own test (Safety)
-    Car car("lighting", 0.5, 120, safety, dir);
+    Car car("lighting", 0.5, 120, {}, dir);
     ASSERT_EQ(car.boot.steer.state, ModelState::kLoaded);
     int unsure_run = 0, flagged = 0, stopped = 0, cautious = 0;
     while (car.dev->sim.now_s() < 12) {
         // Two frames lost now and then (well inside the camera timeout): nothing to steer by.
         const double t = car.dev->sim.now_s();
-        car.dev->sim.set_camera_stalled(t > 5 && std::fmod(t, 2.0) < 0.05);
+        car.dev->sim.set_camera_stalled(t > 1 && std::fmod(t, 1.0) < 0.05);
         const StepRecord r = car.step();
         if (r.mode != Mode::kAutoFull) {
             unsure_run = 0;

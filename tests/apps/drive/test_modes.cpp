@@ -137,6 +137,7 @@ TEST_P(FailsafeTest, EachCauseReachesFailsafeOnTheFirstStepItIsDetectable) {
     if (cause == 6) detectable = fault_at + cfg.lost_timeout_ns;
     const hal::StampNs took = time_to(m, Mode::kFailsafe, fault_at, 2000 * kMs, world);
     ASSERT_GE(took, 0) << "never reached failsafe, cause " << cause;
+    EXPECT_GE(fault_at + took, detectable) << "cause " << cause << ": not before its time";
     EXPECT_LE(fault_at + took - detectable, 10 * kMs) << "cause " << cause;
     EXPECT_EQ(static_cast<int>(m.cause()), cause);
     EXPECT_TRUE(m.authority(world(fault_at + took)).neutral);
@@ -261,12 +262,21 @@ TEST(DriveModes, TheHostCannotHandTheLearnerTheThrottleMidDrive) {
     can::Command teach;
     teach.mode = can::ModeRequest::kTeach;  // teach or auto is the switch's to say
     EXPECT_EQ(m.step(with_command(at(SwitchPosition::kHigh), teach)), Mode::kAutoSteer);
+    // Nor by stopping the car and letting it go again with another flavour.
+    EXPECT_EQ(m.step(with_command(at(SwitchPosition::kHigh), {can::ArmRequest::kDisarm})),
+              Mode::kDisarmed);
+    EXPECT_EQ(m.step(with_command(at(SwitchPosition::kHigh),
+                                  {can::ArmRequest::kArm, can::ModeRequest::kAutoFull})),
+              Mode::kAutoSteer);
     Inputs grab = at(SwitchPosition::kHigh);
     grab.stick_steer = 0.5;
     ASSERT_EQ(m.step(grab), Mode::kOverride);
     EXPECT_EQ(m.step(with_command(at(SwitchPosition::kHigh), full)), Mode::kOverride);
-    t += 400 * kMs;
-    EXPECT_EQ(m.step(at(SwitchPosition::kHigh)), Mode::kAutoSteer);  // the flavour it had
+    t += 200 * kMs;  // sticks centred, not yet 300 ms; the host still alive
+    EXPECT_EQ(m.step(with_command(at(SwitchPosition::kHigh), {})), Mode::kOverride);
+    t += 200 * kMs;
+    EXPECT_EQ(m.step(with_command(at(SwitchPosition::kHigh), {})),
+              Mode::kAutoSteer);  // the flavour it had
     // While it teaches (not driving itself), the host may choose.
     ASSERT_EQ(m.step(at(SwitchPosition::kMiddle)), Mode::kTeach);
     EXPECT_EQ(m.step(with_command(at(SwitchPosition::kMiddle), full)), Mode::kTeach);

@@ -101,47 +101,49 @@ TEST(Safety, ACanDisarmStandsWithin100msUnderAFlood) {
 
 TEST(Safety, ALostCarFailsafesWithinItsBound) {
     // Taught on the loop in even light, switched on under shadow bands and exposure drift and
-    // handed over at once: where it does not recognise the view for 1 s it must stop (a
-    // failsafe, left only through the switch); before that it slows down and asks.
+    // handed over at once: where it does not recognise the view for 1 s while it steers, it
+    // must stop (a failsafe, left only through the switch); before that it slows and asks.
     const std::string dir = taught_storage("harsh-unsure", 25);
     HarshCar car("lighting", {}, 0.5, dir);
     ASSERT_EQ(car.boot.steer.state, ModelState::kLoaded);
     // Lost: the self-assessment does not recognise the view (match below match_low) or there
-    // is nothing to steer by; an episode ends after confident_frames recognised frames.
+    // is nothing to steer by; an episode ends after confident_frames recognised frames; steps
+    // without a frame count neither way. The clock runs while the learner steers.
     const hal::StampNs bound = car.settings.safety.lost_timeout_ns;
     const hal::StampNs step = car.settings.safety.frame_period_ns;
     const auto match_low = static_cast<float>(brain().steer.params().match_low);
-    hal::StampNs lost_since = -1;
+    hal::StampNs lost_since = -1, steering_since = -1;
     int recognised = 0, cautious = 0, failsafes = 0;
     Mode before = Mode::kDisarmed;
     while (car.dev->sim.now_s() < 20 && failsafes == 0) {
         const StepRecord r = car.step();
+        if (!is_auto(before)) steering_since = r.stamp_ns;
+        const hal::StampNs lost_for =
+            lost_since >= 0 ? r.stamp_ns - std::max(lost_since, steering_since) : 0;
         if (r.mode == Mode::kFailsafe) {
             EXPECT_EQ(r.cause, FailsafeCause::kLowConfidence);
             EXPECT_TRUE(is_auto(before));
-            ASSERT_GE(lost_since, 0);
-            EXPECT_GE(r.stamp_ns - lost_since, bound);  // not before its time
+            EXPECT_GE(lost_for, bound);  // not before its time
             EXPECT_TRUE(car.servos_neutral());
             ++failsafes;
+        } else if (is_auto(r.mode)) {
+            // Driving on although lost for longer than the bound and a step: a failure.
+            EXPECT_LE(lost_for, bound + step) << "lost and still driving";
         }
         const bool unrecognised = !r.predicted || r.match < match_low;
-        if (unrecognised) {
+        if (!r.have_frame) {
+            // neither
+        } else if (unrecognised) {
             if (lost_since < 0) lost_since = r.stamp_ns;
             recognised = 0;
         } else if (lost_since >= 0 && ++recognised >= car.settings.confident_frames) {
             lost_since = -1;
         }
         EXPECT_EQ(r.lost, lost_since >= 0) << r.stamp_ns;
-        if (is_auto(r.mode)) {
-            // Driving on although lost for longer than the bound and a step: a failure.
-            EXPECT_FALSE(lost_since >= 0 && r.stamp_ns - lost_since > bound + step)
-                << "lost for " << (r.stamp_ns - lost_since) << " and still driving";
-            if (r.needs_supervision && r.predicted) {
-                EXPECT_LE(
-                    r.out_throttle,
-                    static_cast<float>(car.settings.cautious_throttle) * r.pred_throttle + 1e-6f);
-                ++cautious;
-            }
+        if (is_auto(r.mode) && r.needs_supervision && r.predicted) {
+            EXPECT_LE(r.out_throttle,
+                      static_cast<float>(car.settings.cautious_throttle) * r.pred_throttle + 1e-6f);
+            ++cautious;
         }
         before = r.mode;
     }
@@ -286,10 +288,13 @@ TEST(Safety, TheSpeedLimitFailsClosed) {
     HarshCar car("loop", {}, 20);
     Host host;
     host.speed_limit_mps = 0.6;
-    car.run_until(22);
+    const float cap = 0.6f / static_cast<float>(car.settings.max_speed_mps);
+    // Before any command from a host, the car's own throttle is not limited.
+    float fastest = 0;
+    while (car.dev->sim.now_s() < 22) fastest = std::max(fastest, car.step().out_throttle);
+    EXPECT_GT(fastest, cap);
     host.sync(car);
     ASSERT_EQ(car.last.mode, Mode::kAutoFull);
-    const float cap = 0.6f / static_cast<float>(car.settings.max_speed_mps);
     for (int i = 0; i < 10; ++i) {
         car.dev->can.inject(host.keep());
         const StepRecord r = car.step();
@@ -478,7 +483,8 @@ TEST(Safety, ReverseThrottleIsRateLimited) {
 }
 
 TEST(Safety, AClockThatJumpsBackIsAFailsafe) {
-    // Every timeout is "now minus a stamp": a clock 2 s behind would hide them all for 2 s.
+    // Every timeout is "now minus a stamp": a clock 2 s behind would hide them all for 2 s, so
+    // the failsafe holds, re-arming included, until the clock reads as late as it once did.
     HarshCar car("loop");
     ASSERT_EQ(car.run_until(4).mode, Mode::kTeach);
     car.faults.clock_offset_ns = -2 * hal::kNsPerS;
@@ -486,11 +492,20 @@ TEST(Safety, AClockThatJumpsBackIsAFailsafe) {
     EXPECT_EQ(back.mode, Mode::kFailsafe);
     EXPECT_EQ(back.cause, FailsafeCause::kClockJump);
     EXPECT_TRUE(car.servos_neutral());
-    for (int i = 0; i < 30; ++i) {
+    car.faults.mode_switch_us = 1000;  // the person tries to re-arm: low, then teach
+    car.run_until(car.dev->sim.now_s() + 0.3);
+    car.faults.mode_switch_us.reset();
+    while (car.dev->sim.now_s() < 5.8) {
         const StepRecord r = car.step();
-        EXPECT_EQ(r.mode, Mode::kFailsafe);
-        EXPECT_LE(std::abs(r.out_steer), 1.f);
+        EXPECT_NE(r.mode, Mode::kTeach) << "re-armed with the clock still behind";
+        EXPECT_TRUE(car.servos_neutral());
     }
+    // Caught up: the switch re-arms as after any failsafe.
+    car.run_until(6.5);
+    car.faults.mode_switch_us = 1000;
+    car.run_until(6.8);
+    car.faults.mode_switch_us.reset();
+    EXPECT_EQ(car.run_until(7.2).mode, Mode::kTeach);
 }
 
 TEST(Safety, BootSetsTheServosNeutralBeforeLoadingTheModels) {

@@ -44,7 +44,8 @@ concept RcInput = requires(R r, const R cr) {
 
 // A CAN node. receive() never returns this node's own transmissions (SocketCAN's default,
 // CAN_RAW_RECV_OWN_MSGS off): a frame with one of our ids is another node's. The transmit
-// whitelist is part of the contract: once set, send() refuses other ids (kRejected).
+// whitelist is part of the contract: once set, send() refuses other ids (kRejected). An empty
+// filter list passes every frame.
 template <class B>
 concept CanBus = requires(B b, const B cb, const CanFrame& out, CanFrame& in, StampNs timeout_ns,
                           std::span<const CanFilter> filters, std::span<const std::uint32_t> ids) {
