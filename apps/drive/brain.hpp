@@ -118,15 +118,15 @@ struct PairParts {
 
 namespace detail {
 // A learner's model from `blob`, refused if its parameters are not the build's (thresholds
-// and rates are the program's, not the file's). The learner is untouched on refusal.
+// and rates are the program's, not the file's). The caller empties the brain on any refusal.
 template <int M, int K, num::Real T>
 learn::LoadError load_checked(learn::QHebb<M, K, T>& learner, std::span<const std::byte> blob,
                               learn::ModelScratch<M, K, T>& scratch,
                               const learn::Params& build) noexcept {
-    const learn::ModelInfo info = learn::inspect_model(blob);
-    if (info.status == learn::LoadError::kOk && !(info.params == build))
+    const learn::LoadError e = learn::load_model(learner, blob, scratch);
+    if (e == learn::LoadError::kOk && !(learner.params() == build))
         return learn::LoadError::kParamsDiffer;
-    return learn::load_model(learner, blob, scratch);
+    return e;
 }
 }  // namespace detail
 
