@@ -22,6 +22,7 @@ include(SolarDeps)
 
 add_subdirectory(core)
 add_subdirectory(hal)
+add_subdirectory(boards/posix)
 if(SOLAR_BUILD_TOOLS)
   add_subdirectory(boards/host_sim)
 endif()

@@ -17,20 +17,27 @@
 
 namespace solar::drive {
 
-// The model file: a 16-byte header ("SDRV", u16 version, u16 0, u32 steering model bytes, u32
-// throttle model bytes), then the steering and the throttle model (core/learn model format,
-// each with its own CRC-32).
+// The model file: a 24-byte header ("SDRV", u16 version 2, u16 0, u32 steering model bytes,
+// u32 throttle model bytes, u32 regression bytes, u32 0), then the steering and the throttle
+// model (core/learn model format) and the local regressions (regression_io.hpp), each with its
+// own CRC-32. Version 1 (a 16-byte header without the regressions' size, and no regressions)
+// is still read: the regressions then start empty.
 inline constexpr std::string_view kModelName = "drive.model";
 inline constexpr std::array<char, 4> kPairMagic{'S', 'D', 'R', 'V'};
-inline constexpr std::uint16_t kPairVersion = 1;
-inline constexpr std::size_t kPairHeaderBytes = 16;
+inline constexpr std::uint16_t kPairVersion = 2;
+inline constexpr std::size_t kPairHeaderBytes = 24;
+inline constexpr std::size_t kPairHeaderBytesV1 = 16;
 
 struct Brain {
     static constexpr std::size_t kSteerBytes =
         learn::model_bytes<config::kInputs, config::kSteerChannels, config::Scalar>();
     static constexpr std::size_t kThrottleBytes =
         learn::model_bytes<config::kInputs, config::kThrottleChannels, config::Scalar>();
-    static constexpr std::size_t kBufferBytes = kPairHeaderBytes + kSteerBytes + kThrottleBytes;
+    static constexpr std::size_t kRegressionBytes =
+        learn::regression_bytes<config::kSteerChannels, config::Features::kRegressors,
+                                config::Scalar>();
+    static constexpr std::size_t kBufferBytes =
+        kPairHeaderBytes + kSteerBytes + kThrottleBytes + kRegressionBytes;
 
     config::Features features;
     config::SteerLearner steer;
@@ -63,6 +70,10 @@ struct ModelReport {
 
 struct PairReport {
     ModelReport steer, throttle;
+    // The local regressions: loaded with the pair (kOk and true), absent from a version-1 file
+    // (kOk and false), or why the file was refused because of them.
+    learn::LoadError regression_error = learn::LoadError::kOk;
+    bool regression_loaded = false;
     // False when the file under kModelName could not be read or, refused, not be put aside:
     // saving would overwrite it, so the car must not save.
     bool may_save = true;
@@ -82,15 +93,17 @@ struct PairReport {
     return "unknown";
 }
 
-// The two models inside a model file, or why it is not one (kTruncated, kBadMagic,
-// kBadVersion). The models themselves are checked by learn::inspect_model / load_model.
+// The parts of a model file, or why it is not one (kTruncated, kBadMagic, kBadVersion). The
+// parts themselves are checked by learn::load_model and learn::load_regression. `regression`
+// is empty in a version-1 file.
 struct PairParts {
     learn::LoadError error = learn::LoadError::kOk;
-    std::span<const std::byte> steer, throttle;
+    std::uint16_t version = 0;
+    std::span<const std::byte> steer, throttle, regression;
 };
 [[nodiscard]] inline PairParts split_models(std::span<const std::byte> file) noexcept {
     PairParts p;
-    if (file.size() < kPairHeaderBytes) {
+    if (file.size() < kPairHeaderBytesV1) {
         p.error = learn::LoadError::kTruncated;
         return p;
     }
@@ -98,21 +111,28 @@ struct PairParts {
         p.error = learn::LoadError::kBadMagic;
         return p;
     }
-    std::uint16_t version = 0;
-    std::uint32_t ns = 0, nt = 0;
-    std::memcpy(&version, file.data() + 4, 2);
+    std::uint32_t ns = 0, nt = 0, nr = 0;
+    std::memcpy(&p.version, file.data() + 4, 2);
     std::memcpy(&ns, file.data() + 8, 4);
     std::memcpy(&nt, file.data() + 12, 4);
-    if (version != kPairVersion) {
+    if (p.version != 1 && p.version != kPairVersion) {
         p.error = learn::LoadError::kBadVersion;
         return p;
     }
-    if (ns > file.size() || nt > file.size() || kPairHeaderBytes + ns + nt != file.size()) {
+    const std::size_t header = p.version == 1 ? kPairHeaderBytesV1 : kPairHeaderBytes;
+    if (file.size() < header) {
         p.error = learn::LoadError::kTruncated;
         return p;
     }
-    p.steer = file.subspan(kPairHeaderBytes, ns);
-    p.throttle = file.subspan(kPairHeaderBytes + ns, nt);
+    if (p.version != 1) std::memcpy(&nr, file.data() + 16, 4);
+    if (ns > file.size() || nt > file.size() || nr > file.size() ||
+        header + std::size_t{ns} + nt + nr != file.size()) {
+        p.error = learn::LoadError::kTruncated;
+        return p;
+    }
+    p.steer = file.subspan(header, ns);
+    p.throttle = file.subspan(header + ns, nt);
+    p.regression = file.subspan(header + ns + nt, nr);
     return p;
 }
 
@@ -130,8 +150,9 @@ learn::LoadError load_checked(learn::QHebb<M, K, T>& learner, std::span<const st
 }
 }  // namespace detail
 
-// Loads the pair under `name` into the brain. A file that is there but refused (corrupt,
-// another version, other sizes or parameters, either model) is renamed to the first free
+// Loads the pair (and the regressions) under `name` into the brain. A file that is there but
+// refused (corrupt, another version, other sizes or parameters, any part) is renamed to the first
+// free
 // "<name>.rejected-<n>" and the learners are left empty; nothing is ever overwritten.
 template <hal::Storage S>
 PairReport load_models(S& storage, std::string_view name, Brain& b) noexcept {
@@ -148,11 +169,17 @@ PairReport load_models(S& storage, std::string_view name, Brain& b) noexcept {
                                                config::learner_params());
             throttle_error = detail::load_checked(b.throttle, parts.throttle, b.throttle_scratch,
                                                   config::throttle_params());
+            if (!parts.regression.empty()) {
+                r.regression_error = learn::load_regression(b.regression, parts.regression);
+                r.regression_loaded = r.regression_error == learn::LoadError::kOk;
+            }
         }
-        if (steer_error == learn::LoadError::kOk && throttle_error == learn::LoadError::kOk) {
+        if (steer_error == learn::LoadError::kOk && throttle_error == learn::LoadError::kOk &&
+            r.regression_error == learn::LoadError::kOk) {
             r.steer.state = r.throttle.state = ModelState::kLoaded;
             return r;
         }
+        r.regression_loaded = false;
         b.reset();  // one of them may have loaded: a pair or nothing
     } else if (st == hal::Status::kOverflow) {
         b.reset();
@@ -183,20 +210,26 @@ PairReport load_models(S& storage, std::string_view name, Brain& b) noexcept {
     return r;
 }
 
-// Writes the pair file into the brain's buffer; returns its size (0 if it does not fit).
+// Writes the model file (both models and the regressions) into the brain's buffer: the
+// snapshot a background write carries. Returns its size (0 if it does not fit).
 inline std::size_t serialise_models(Brain& b) noexcept {
     const std::span<std::byte> out(b.buffer);
     const std::size_t ns = learn::save_model(b.steer, out.subspan(kPairHeaderBytes));
     if (ns == 0) return 0;
     const std::size_t nt = learn::save_model(b.throttle, out.subspan(kPairHeaderBytes + ns));
     if (nt == 0) return 0;
+    const std::size_t nr =
+        learn::save_regression(b.regression, out.subspan(kPairHeaderBytes + ns + nt));
+    if (nr == 0) return 0;
     std::memset(out.data(), 0, kPairHeaderBytes);
     std::memcpy(out.data(), kPairMagic.data(), 4);
     std::memcpy(out.data() + 4, &kPairVersion, 2);
-    const auto ns32 = static_cast<std::uint32_t>(ns), nt32 = static_cast<std::uint32_t>(nt);
+    const auto ns32 = static_cast<std::uint32_t>(ns), nt32 = static_cast<std::uint32_t>(nt),
+               nr32 = static_cast<std::uint32_t>(nr);
     std::memcpy(out.data() + 8, &ns32, 4);
     std::memcpy(out.data() + 12, &nt32, 4);
-    return kPairHeaderBytes + ns + nt;
+    std::memcpy(out.data() + 16, &nr32, 4);
+    return kPairHeaderBytes + ns + nt + nr;
 }
 
 }  // namespace solar::drive

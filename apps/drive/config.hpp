@@ -59,8 +59,7 @@ using SteerRegression = learn::LocalRegression<kSteerChannels, Features::kRegres
 // The local regressions (RLS per steering channel): the coefficients may drift by DRIFT x the
 // prior variance per lesson (a random walk), so a changed road or light matters within a few
 // thousand lessons of a channel, not after as long as the car was taught; a channel with little
-// training (after a reboot: none, the regressions are not saved) defers to the association by
-// n / (n + 20).
+// training defers to the association by n / (n + 20). They are saved with the models.
 [[nodiscard]] constexpr learn::RegressionParams<Scalar> regression_params() noexcept {
     learn::RegressionParams<Scalar> p;
     p.drift = 1e-6f;

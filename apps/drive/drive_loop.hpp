@@ -97,6 +97,8 @@ struct LoopCounters {
 
 struct BootReport {
     ModelReport steer, throttle;
+    learn::LoadError regression_error = learn::LoadError::kOk;  // as PairReport
+    bool regression_loaded = false;
     bool may_save = true;      // false: the model file could not be read or put aside
     std::string_view refused;  // why the car will not arm (a bad configuration); empty: it may
     [[nodiscard]] bool ok() const noexcept { return refused.empty(); }
@@ -142,6 +144,8 @@ public:
         const PairReport models = load_models(d_.storage, kModelName, b_);
         r.steer = models.steer;
         r.throttle = models.throttle;
+        r.regression_error = models.regression_error;
+        r.regression_loaded = models.regression_loaded;
         r.may_save = may_save_ = models.may_save;
         last_frame_ns_ = d_.clock.now_ns();  // the camera's silence is counted from boot
         last_save_ns_ = last_frame_ns_;
@@ -289,8 +293,7 @@ public:
     }
 
 private:
-    // Luma and RGB frames; the features do not read YUYV yet (2 bytes per pixel makes the view
-    // invalid, so such a frame gives no features: no prediction, no lesson).
+    // Luma, RGB and YUYV frames: the features' channel count is the format's bytes per pixel.
     [[nodiscard]] static features::ImageView view(const hal::Frame& f) noexcept {
         return {f.data, f.width, f.height, f.stride_bytes, hal::bytes_per_pixel(f.format)};
     }

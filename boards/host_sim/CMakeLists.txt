@@ -1,9 +1,9 @@
 # boards/host_sim: the simulator behind the HAL (host only: it renders with OpenCV).
 add_library(solar_host_sim STATIC src/road.cpp src/scenario.cpp src/render.cpp src/vehicle.cpp
-                                  src/teacher.cpp src/simulation.cpp src/storage_file.cpp src/map_view.cpp)
+                                  src/teacher.cpp src/simulation.cpp src/map_view.cpp)
 add_library(solar::host_sim ALIAS solar_host_sim)
 target_include_directories(solar_host_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(solar_host_sim PUBLIC solar::hal opencv_core
+target_link_libraries(solar_host_sim PUBLIC solar::hal solar::posix opencv_core
                       PRIVATE opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json
                               solar::warnings)
 target_compile_definitions(solar_host_sim PRIVATE

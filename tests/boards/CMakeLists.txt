@@ -1,10 +1,18 @@
-solar_add_gtest(NAME test_host_sim
-  SOURCES host_sim/test_render.cpp host_sim/test_world.cpp host_sim/test_storage.cpp
-  LIBS solar::host_sim opencv_imgcodecs
+# Board tests: boards/posix everywhere (host and cross), host_sim on the host only.
+solar_add_gtest(NAME test_posix
+  SOURCES posix/test_storage_file.cpp
+  LIBS solar::posix
   LABELS unit)
 
-# Whole-lap teacher runs: slower, labelled `sim`.
-solar_add_gtest(NAME test_host_sim_laps
-  SOURCES host_sim/test_teacher_laps.cpp
-  LIBS solar::host_sim
-  LABELS sim)
+if(SOLAR_BUILD_TOOLS)
+  solar_add_gtest(NAME test_host_sim
+    SOURCES host_sim/test_render.cpp host_sim/test_world.cpp
+    LIBS solar::host_sim opencv_imgcodecs
+    LABELS unit)
+
+  # Whole-lap teacher runs: slower, labelled `sim`.
+  solar_add_gtest(NAME test_host_sim_laps
+    SOURCES host_sim/test_teacher_laps.cpp
+    LIBS solar::host_sim
+    LABELS sim)
+endif()

@@ -90,6 +90,7 @@ json to_json(const dh::SessionResult& r, const Thresholds& t) {
               {"safety",
                {{"model_file", std::string(to_string(r.boot.steer.state))},
                 {"may_save", r.boot.may_save},
+                {"regressions_loaded", r.boot.regression_loaded},
                 {"failsafe_steps", r.failsafe_steps},
                 {"saves_blocked", r.counters.saves_blocked},
                 {"save_failures", r.counters.save_failures},

@@ -125,7 +125,7 @@ private:
 class HarshStorage {
 public:
     HarshStorage(const std::string& dir, hs::Simulation& sim, Faults& f) noexcept
-        : sim_(sim), f_(f), inner_(dir) {}
+        : sim_(sim), f_(f), inner_(dir, posix::StorageFile::Completion::kInline) {}
     hal::Status write(std::string_view name, std::span<const std::byte> blob) noexcept {
         if (f_.storage_latency_ns > 0) sim_.advance_to(sim_.now_ns() + f_.storage_latency_ns);
         return store(name, blob);
@@ -173,7 +173,7 @@ private:
     }
     hs::Simulation& sim_;
     Faults& f_;
-    hs::StorageFile inner_;
+    posix::StorageFile inner_;
     bool pending_ = false;
     std::string name_;
     std::span<const std::byte> blob_;

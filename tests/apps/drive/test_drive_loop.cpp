@@ -3,7 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
+#include <iterator>
+#include <memory>
 #include <random>
 #include <vector>
 
@@ -401,23 +404,80 @@ TEST(DriveLoop, CorruptModelIsKeptAsideAndTheCarStartsEmpty) {
     EXPECT_GT(brain().steer.samples(), 0u);
 }
 
-TEST(DriveLoop, AfterARebootItSteersByTheAssociationAlone) {
-    // The association is saved, the local regressions are not: after a reboot the car must
-    // steer by the association's own value, not be pulled to straight ahead by empty regressors.
+TEST(DriveLoop, AfterARebootTheLocalRegressionsAreAsSaved) {
+    // The models and the local regressions are saved together: after a reboot the car steers
+    // with what it had learnt, regressions included (before [5] a reboot lost them).
     const std::string dir = taught_storage("reboot", 25);
+    auto saved_ptr = std::make_unique<Brain>();  // what the file holds, read apart from the loop
+    Brain& saved = *saved_ptr;
+    {
+        posix::StorageFile s(dir, posix::StorageFile::Completion::kInline);
+        const PairReport r = load_models(s, kModelName, saved);
+        ASSERT_TRUE(r.regression_loaded);
+    }
     Car car("loop", 0.5, 120, {}, dir);
     ASSERT_EQ(car.boot.steer.state, ModelState::kLoaded);
-    int autonomous = 0, turning = 0;
+    ASSERT_TRUE(car.boot.regression_loaded);
+    double trained = 0;
+    for (int k = 0; k < config::kSteerChannels; ++k) {
+        trained += static_cast<double>(brain().regression.channel_weight(k));
+        EXPECT_EQ(brain().regression.channel_weight(k), saved.regression.channel_weight(k));
+        EXPECT_EQ(brain().regression.coefficients(k), saved.regression.coefficients(k));
+        EXPECT_EQ(brain().regression.covariance(k), saved.regression.covariance(k));
+    }
+    EXPECT_GT(trained, 200);  // the teaching reached the regressions, and they came back
+    // And the car uses them: where a channel trained, its answer differs from the association's.
+    int autonomous = 0, refined = 0;
     while (car.dev->sim.now_s() < 8) {
         const StepRecord r = car.step();
         if (r.mode != Mode::kAutoFull || !r.predicted) continue;
         ++autonomous;
-        // The few lessons of the 0.2 s between arming and auto may move it only a little.
-        EXPECT_NEAR(r.pred_steer, r.pred_steer_assoc, 0.05f) << "at " << r.stamp_ns;
-        turning += std::abs(r.pred_steer) > 0.05f ? 1 : 0;
+        refined += std::abs(r.pred_steer - r.pred_steer_assoc) > 1e-3f ? 1 : 0;
     }
     EXPECT_GT(autonomous, 100);
-    EXPECT_GT(turning, 10);  // it does steer into the bends
+    EXPECT_GT(refined, autonomous / 2);
+}
+
+TEST(DriveLoop, AVersionOneModelFileStillLoadsWithEmptyRegressions) {
+    // A file from before the regressions were saved: 16-byte header, version 1, two models.
+    const std::string dir = taught_storage("v1", 10);
+    std::vector<char> v2;
+    {
+        std::ifstream f(dir + "/drive.model", std::ios::binary);
+        v2.assign(std::istreambuf_iterator<char>(f), {});
+    }
+    ASSERT_EQ(v2.size(), Brain::kBufferBytes);
+    std::vector<char> v1(v2.begin(), v2.begin() + 16);
+    v1[4] = 1;
+    v1.insert(v1.end(), v2.begin() + kPairHeaderBytes,
+              v2.begin() + static_cast<std::ptrdiff_t>(kPairHeaderBytes + Brain::kSteerBytes +
+                                                       Brain::kThrottleBytes));
+    {
+        std::ofstream f(dir + "/drive.model", std::ios::binary | std::ios::trunc);
+        f.write(v1.data(), static_cast<std::streamsize>(v1.size()));
+    }
+    Car car("loop", 1e9, 120, {}, dir);
+    EXPECT_EQ(car.boot.steer.state, ModelState::kLoaded);
+    EXPECT_EQ(car.boot.throttle.state, ModelState::kLoaded);
+    EXPECT_FALSE(car.boot.regression_loaded);
+    EXPECT_GT(brain().steer.samples(), 200u);
+    EXPECT_EQ(brain().regression.channel_weight(config::kSteerChannels / 2), 0.f);
+}
+
+TEST(DriveLoop, ACorruptRegressionRefusesTheWholeFile) {
+    const std::string dir = taught_storage("regression-corrupt", 10);
+    {
+        std::fstream f(dir + "/drive.model", std::ios::in | std::ios::out | std::ios::binary);
+        f.seekp(static_cast<std::streamoff>(kPairHeaderBytes + Brain::kSteerBytes +
+                                            Brain::kThrottleBytes + 100));
+        f.put('\x55');
+    }
+    Car car("loop", 1e9, 120, {}, dir);
+    EXPECT_EQ(car.boot.steer.state, ModelState::kRefused);
+    EXPECT_EQ(car.boot.regression_error, learn::LoadError::kBadChecksum);
+    EXPECT_FALSE(car.boot.regression_loaded);
+    EXPECT_EQ(brain().steer.samples(), 0u);
+    EXPECT_TRUE(std::filesystem::exists(dir + "/drive.model.rejected-1"));
 }
 
 TEST(DriveLoop, TheRegressionsAdaptWhenTheRoadChangesAfterALongTeach) {

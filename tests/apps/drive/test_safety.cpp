@@ -100,11 +100,22 @@ TEST(Safety, ACanDisarmStandsWithin100msUnderAFlood) {
 // ---- 3: low confidence stops the car within its bound ------------------------------------
 
 TEST(Safety, ALostCarFailsafesWithinItsBound) {
-    // Taught on the loop in even light, switched on under shadow bands and exposure drift and
-    // handed over at once: where it does not recognise the view for 1 s while it steers, it
-    // must stop (a failsafe, left only through the switch); before that it slows and asks.
+    // Taught on the loop's asphalt among grass, switched on on the same shape of road in
+    // concrete among sand, under shadow bands and exposure drift (a view it has never seen),
+    // and handed over at once: where it does not recognise the view for 1 s while it steers,
+    // it must stop (a failsafe, left only through the switch); before that it slows and asks.
+    // (Asphalt under the shadows alone no longer loses it for 1 s: its regressions are kept
+    // across the reboot since [5].)
     const std::string dir = taught_storage("harsh-unsure", 25);
-    HarshCar car("lighting", {}, 0.5, dir);
+    const std::string unfamiliar = dir + "/unfamiliar.json";
+    {
+        std::ifstream in(solar::host_sim::resolve_scenario("lighting"));
+        std::string json((std::istreambuf_iterator<char>(in)), {});
+        json.replace(json.find("\"asphalt\""), 9, "\"concrete\"");
+        json.replace(json.find("\"grass\""), 7, "\"sand\"");
+        std::ofstream(unfamiliar) << json;
+    }
+    HarshCar car(unfamiliar, {}, 0.5, dir);
     ASSERT_EQ(car.boot.steer.state, ModelState::kLoaded);
     // Lost: the self-assessment does not recognise the view (match below match_low) or there
     // is nothing to steer by; an episode ends after confident_frames recognised frames; steps

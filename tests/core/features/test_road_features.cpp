@@ -182,7 +182,65 @@ TEST(RoadFeatures, ChromaFromALumaCameraSaysNothing) {
     }
 }
 
+// A V4L2 camera's YUYV frame gives the features of the same picture in RGB: grey road (Y 100,
+// U = V = 128) on green grass, and the chroma planes tell them apart as they do for RGB.
+TEST(RoadFeatures, YuyvFramesGiveTheFeaturesOfTheirRgbPicture) {
+    using F = solar::features::RoadFeatures<8, 4, 7, true, true>;
+    const int w = 64, h = 32;
+    std::vector<std::uint8_t> yuyv(static_cast<std::size_t>(w * h * 2));
+    std::vector<std::uint8_t> rgb(static_cast<std::size_t>(w * h * 3));
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; x += 2) {
+            const bool road = x >= 24 && x < 40;
+            // Grass: Y 110, U 100 (less blue), V 110 (less red) -> green.
+            const std::uint8_t Y = road ? 100 : 110, U = road ? 128 : 100, V = road ? 128 : 110;
+            std::uint8_t* p = &yuyv[static_cast<std::size_t>((y * w + x) * 2)];
+            p[0] = Y, p[1] = U, p[2] = Y, p[3] = V;
+            const auto c = solar::features::rgb_from_yuv(Y, U, V);
+            for (int k = 0; k < 2; ++k) {
+                std::uint8_t* q = &rgb[static_cast<std::size_t>((y * w + x + k) * 3)];
+                q[0] = static_cast<std::uint8_t>(std::lround(c.r));
+                q[1] = static_cast<std::uint8_t>(std::lround(c.g));
+                q[2] = static_cast<std::uint8_t>(std::lround(c.b));
+            }
+        }
+    F from_yuyv, from_rgb;
+    ASSERT_TRUE(from_yuyv.compute({yuyv.data(), w, h, w * 2, 2}, 0));
+    ASSERT_TRUE(from_rgb.compute({rgb.data(), w, h, w * 3, 3}, 0));
+    for (std::size_t i = 0; i < from_rgb.grid.size(); ++i) {
+        EXPECT_NEAR(from_yuyv.grid[i], from_rgb.grid[i], 0.6f) << i;  // RGB rounded to 8 bits
+        EXPECT_NEAR(from_yuyv.excess_green[i], from_rgb.excess_green[i], 0.01f) << i;
+    }
+    // Grass is green, the road grey.
+    EXPECT_GT(from_yuyv.excess_green[0], 0.2f);
+    EXPECT_NEAR(from_yuyv.excess_green[4], 0.f, 0.02f);  // cell 4 of 8 covers x 32..39: road
+    // An odd width is no YUYV frame.
+    EXPECT_FALSE(from_yuyv.compute({yuyv.data(), w - 1, h, w * 2, 2}, 0));
+}
+
 #ifdef SOLAR_TEST_OPENCV
+// The YUV-to-RGB conversion is OpenCV's (COLOR_YUV2RGB_YUYV) to within its rounding.
+TEST(RoadFeatures, YuyvConversionAgreesWithOpenCv) {
+    const int w = 160, h = 120;
+    std::mt19937 rng(11);
+    std::uniform_int_distribution<int> byte(16, 240);
+    std::vector<std::uint8_t> yuyv(static_cast<std::size_t>(w * h * 2));
+    for (auto& b : yuyv) b = static_cast<std::uint8_t>(byte(rng));
+    cv::Mat rgb;
+    cv::cvtColor(cv::Mat(h, w, CV_8UC2, yuyv.data()), rgb, cv::COLOR_YUV2RGB_YUYV);
+    int off = 0;
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            const auto c =
+                solar::features::yuyv_pixel(&yuyv[static_cast<std::size_t>(y * w * 2)], x);
+            const cv::Vec3b o = rgb.at<cv::Vec3b>(y, x);
+            const float d =
+                std::max({std::abs(c.r - o[0]), std::abs(c.g - o[1]), std::abs(c.b - o[2])});
+            if (d > 1.5f) ++off;
+        }
+    EXPECT_EQ(off, 0);
+}
+
 TEST(AreaDownsample, AgreesWithOpenCvInterArea) {
     const int w = 160, h = 120, top = 61;
     auto img = noise_image(w, h, 5);

@@ -9,7 +9,7 @@
 #include "solar/hal/fakes/fake_watchdog.hpp"
 #include "solar/hal/interfaces.hpp"
 #include "solar/host_sim/simulation.hpp"
-#include "solar/host_sim/storage_file.hpp"
+#include "solar/posix/storage_file.hpp"
 
 namespace solar::host_sim {
 
@@ -94,7 +94,7 @@ struct HostSimBoard {
     using Rc = SimRc;
     using Can = hal::CanLoopback<512>;  // about a socket's receive buffer of frames
     using Clock = SimClock;
-    using Storage = StorageFile;
+    using Storage = posix::StorageFile;
     using Watchdog = hal::FakeWatchdog<SimClock>;
 
     // One simulated car with all its devices, created at start-up.
@@ -105,7 +105,7 @@ struct HostSimBoard {
               camera(sim),
               servo(sim),
               rc(sim),
-              storage(storage_folder),
+              storage(storage_folder, posix::StorageFile::Completion::kInline),
               watchdog(clock, 200 * hal::kNsPerMs) {}
         Simulation sim;
         Clock clock;

@@ -13,7 +13,8 @@
 
 namespace solar::features {
 
-// An 8-bit image the caller owns: 1 channel (luma) or 3 (RGB, converted to luma here).
+// An 8-bit image the caller owns: `channels` 1 (luma), 3 (RGB) or 2 (YUYV, as V4L2 cameras
+// deliver it: 4:2:2, Y0 U Y1 V per pair of pixels, BT.601 limited range; the width is even).
 struct ImageView {
     const std::uint8_t* data = nullptr;
     int width = 0;
@@ -21,10 +22,27 @@ struct ImageView {
     int stride_bytes = 0;
     int channels = 1;
     [[nodiscard]] bool valid() const noexcept {
-        return data && width > 0 && height > 0 && (channels == 1 || channels == 3) &&
+        return data && width > 0 && height > 0 &&
+               (channels == 1 || channels == 3 || (channels == 2 && width % 2 == 0)) &&
                stride_bytes >= width * channels;
     }
 };
+
+// BT.601 limited-range YUV to RGB in 0..255 (the conversion OpenCV's COLOR_YUV2RGB_YUYV does).
+struct Rgb {
+    float r = 0, g = 0, b = 0;
+};
+[[nodiscard]] inline Rgb rgb_from_yuv(float y, float u, float v) noexcept {
+    const float l = 1.164f * (y - 16.f), cu = u - 128.f, cv = v - 128.f;
+    return {std::clamp(l + 1.596f * cv, 0.f, 255.f),
+            std::clamp(l - 0.813f * cv - 0.391f * cu, 0.f, 255.f),
+            std::clamp(l + 2.018f * cu, 0.f, 255.f)};
+}
+// Pixel x of a YUYV row as RGB: its own Y with the U and V its pair shares.
+[[nodiscard]] inline Rgb yuyv_pixel(const std::uint8_t* row, int x) noexcept {
+    const std::uint8_t* pair = row + 4 * (x / 2);
+    return rgb_from_yuv(row[2 * x], pair[1], pair[3]);
+}
 
 // Source pixels [first, last] cover destination cell i; the end pixels only partly (weights).
 struct Span {
@@ -53,7 +71,7 @@ void area_spans(int n_src, std::array<Span, static_cast<std::size_t>(NDst)>& out
 template <int W, int H>
 using Grid = std::array<float, static_cast<std::size_t>(W) * H>;
 
-// Cell means of C per-pixel values (`pixel(p, vals)` writes C floats for the pixel at p) over
+// Cell means of C per-pixel values (`pixel(row, x, vals)` writes C floats for pixel x of row) over
 // the W x H cells of the rows [top_row, height) of `img`. False (`out` untouched) for an
 // unusable image or ROI.
 template <int W, int H, int C, class PixelFn>
@@ -81,7 +99,7 @@ bool area_downsample_with(const ImageView& img, int top_row,
                 for (int x = sx.first; x <= sx.last; ++x) {
                     const float wx = x == sx.first ? sx.w_first : (x == sx.last ? sx.w_last : 1.f);
                     std::array<float, static_cast<std::size_t>(C)> v{};
-                    pixel(row + x * img.channels, v.data());
+                    pixel(row, x, v.data());
                     for (std::size_t c = 0; c < v.size(); ++c) sum[c] += wx * v[c];
                 }
                 for (std::size_t c = 0; c < sum.size(); ++c)
@@ -97,24 +115,42 @@ bool area_downsample_with(const ImageView& img, int top_row,
 }
 
 // Mean intensity (0..255) of each of W x H cells of the rows [top_row, height) of `img`
-// (RGB is converted to luma first, BT.601 as OpenCV's RGB2GRAY).
+// (RGB is converted to luma first, BT.601 as OpenCV's RGB2GRAY; YUYV through its RGB).
 template <int W, int H>
 bool area_downsample(const ImageView& img, int top_row, Grid<W, H>& out) noexcept {
+    const auto luma = [](float r, float g, float b) {
+        return 0.299f * r + 0.587f * g + 0.114f * b;
+    };
+    if (img.channels == 2)
+        return area_downsample_with<W, H, 1>(
+            img, top_row, {&out}, [&](const std::uint8_t* row, int x, float* v) noexcept {
+                const Rgb c = yuyv_pixel(row, x);
+                v[0] = luma(c.r, c.g, c.b);
+            });
     const int n = img.channels;
-    return area_downsample_with<W, H, 1>(
-        img, top_row, {&out}, [n](const std::uint8_t* p, float* v) noexcept {
-            v[0] = n == 1 ? p[0] : 0.299f * p[0] + 0.587f * p[1] + 0.114f * p[2];
-        });
+    return area_downsample_with<W, H, 1>(img, top_row, {&out},
+                                         [&](const std::uint8_t* row, int x, float* v) noexcept {
+                                             const std::uint8_t* p = row + x * n;
+                                             v[0] = n == 1 ? p[0] : luma(p[0], p[1], p[2]);
+                                         });
 }
 
-// Mean R, G and B (0..255) of each cell; false unless `img` has 3 channels.
+// Mean R, G and B (0..255) of each cell; false unless `img` is in colour (RGB or YUYV).
 template <int W, int H>
 bool area_downsample_rgb(const ImageView& img, int top_row, Grid<W, H>& r, Grid<W, H>& g,
                          Grid<W, H>& b) noexcept {
+    if (img.channels == 2)
+        return area_downsample_with<W, H, 3>(img, top_row, {&r, &g, &b},
+                                             [](const std::uint8_t* row, int x, float* v) noexcept {
+                                                 const Rgb c = yuyv_pixel(row, x);
+                                                 v[0] = c.r, v[1] = c.g, v[2] = c.b;
+                                             });
     if (img.channels != 3) return false;
-    return area_downsample_with<W, H, 3>(
-        img, top_row, {&r, &g, &b},
-        [](const std::uint8_t* p, float* v) noexcept { v[0] = p[0], v[1] = p[1], v[2] = p[2]; });
+    return area_downsample_with<W, H, 3>(img, top_row, {&r, &g, &b},
+                                         [](const std::uint8_t* row, int x, float* v) noexcept {
+                                             const std::uint8_t* p = row + 3 * x;
+                                             v[0] = p[0], v[1] = p[1], v[2] = p[2];
+                                         });
 }
 
 // Chromaticity of a cell from its mean colour, unchanged when light scales R, G and B
@@ -195,7 +231,7 @@ struct RoadFeatures {
 private:
     bool downsample(const ImageView& img, int top_row) noexcept {
         if constexpr (WithChroma) {
-            if (img.channels == 3) {
+            if (img.channels == 3 || img.channels == 2) {  // RGB or YUYV: colour
                 Grid<W, H>& r = excess_green;  // R, G, B in the chroma grids and the luma grid
                 Grid<W, H>& g = grid;
                 Grid<W, H>& b = red_blue;

@@ -6,4 +6,5 @@
 #include "solar/learn/prior.hpp"
 #include "solar/learn/qhebb.hpp"
 #include "solar/learn/regression.hpp"
+#include "solar/learn/regression_io.hpp"
 #include "solar/learn/sparse_input.hpp"

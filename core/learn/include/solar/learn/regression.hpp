@@ -85,6 +85,17 @@ public:
     [[nodiscard]] const Cov& covariance(int k) const noexcept {
         return cov_[static_cast<std::size_t>(k)];
     }
+    // Channel k's state element by element, for model files (regression_io.hpp checks every
+    // value first; a covariance element sets its mirror too).
+    void restore_weight(int k, S w) noexcept { weight_[static_cast<std::size_t>(k)] = w; }
+    void restore_coefficient(int k, int i, S v) noexcept {
+        theta_[static_cast<std::size_t>(k)](i) = v;
+    }
+    void restore_covariance(int k, int i, int j, S v) noexcept {
+        Cov& c = cov_[static_cast<std::size_t>(k)];
+        c(i, j) = v;
+        c(j, i) = v;
+    }
 
     // The value inside a mode: the estimates of the 3 channels of its window, each shrunk
     // towards `fallback` (the association's own value) by how little it was trained, weighted

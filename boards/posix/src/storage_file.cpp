@@ -1,24 +1,87 @@
 // StorageFile: POSIX files, replaced by write-temporary + fsync + rename, so a reader (or a
-// power cut) sees the old blob or the new one, never half of one.
-#include "solar/host_sim/storage_file.hpp"
+// power cut) sees the old blob or the new one, never half of one; a writer thread for the loop.
+#include "solar/posix/storage_file.hpp"
 
 #include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
+#include <algorithm>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
 
-namespace solar::host_sim {
+namespace solar::posix {
 
-StorageFile::StorageFile(std::string_view folder) noexcept {
+StorageFile::StorageFile(std::string_view folder, Completion completion) noexcept {
     const std::size_t n = std::min(folder.size(), folder_.size() - 1);
     std::memcpy(folder_.data(), folder.data(), n);
     folder_[n] = '\0';
+    if (completion == Completion::kBackground) {
+        try {
+            worker_ = std::thread([this] { run(); });
+        } catch (...) {
+            // No thread (resource limits): writes complete inline, correct but not in the
+            // background; background_active() reports it.
+        }
+    }
 }
 
-bool StorageFile::path(std::string_view name, const char* suffix,
-                       std::array<char, 4096>& buf) const noexcept {
+StorageFile::~StorageFile() {
+    if (!worker_.joinable()) return;
+    {
+        const std::lock_guard<std::mutex> lock(m_);
+        stop_ = true;
+    }
+    cv_.notify_all();
+    worker_.join();
+}
+
+void StorageFile::run() noexcept {
+    std::unique_lock<std::mutex> lock(m_);
+    while (true) {
+        cv_.wait(lock, [this] { return pending_ || stop_; });
+        if (pending_) {
+            // The name and the blob stay as they are while busy_: begin_write refuses until then.
+            const std::string_view name(pending_name_.data());
+            const std::span<const std::byte> blob = pending_blob_;
+            pending_ = false;
+            lock.unlock();
+            const hal::Status st = write(name, blob);
+            lock.lock();
+            last_write_ = st;
+            busy_ = false;
+            continue;
+        }
+        if (stop_) return;
+    }
+}
+
+hal::Status StorageFile::begin_write(std::string_view name,
+                                     std::span<const std::byte> blob) noexcept {
+    if (!hal::valid_storage_name(name)) return hal::Status::kInvalidArgument;
+    if (!worker_.joinable()) {
+        last_write_ = write(name, blob);
+        return hal::Status::kOk;
+    }
+    {
+        const std::lock_guard<std::mutex> lock(m_);
+        if (busy_) return hal::Status::kNotReady;
+        std::memcpy(pending_name_.data(), name.data(), name.size());  // <= 63 characters
+        pending_name_[name.size()] = '\0';
+        pending_blob_ = blob;
+        pending_ = busy_ = true;
+    }
+    cv_.notify_one();
+    return hal::Status::kOk;
+}
+
+hal::Status StorageFile::poll_write() noexcept {
+    if (!worker_.joinable()) return last_write_;
+    const std::lock_guard<std::mutex> lock(m_);
+    return busy_ ? hal::Status::kNotReady : last_write_;
+}
+
+bool StorageFile::path(std::string_view name, const char* suffix, Path& buf) const noexcept {
     if (!hal::valid_storage_name(name)) return false;
     const int n = std::snprintf(buf.data(), buf.size(), "%s/%.*s%s", folder_.data(),
                                 static_cast<int>(name.size()), name.data(), suffix);
@@ -26,7 +89,7 @@ bool StorageFile::path(std::string_view name, const char* suffix,
 }
 
 hal::Status StorageFile::write(std::string_view name, std::span<const std::byte> blob) noexcept {
-    std::array<char, 4096> tmp{}, final_path{};
+    Path tmp{}, final_path{};
     if (!path(name, ".tmp", tmp) || !path(name, "", final_path))
         return hal::Status::kInvalidArgument;
     // A temporary left by a write that died (maybe read-only, or longer) is replaced, not reused.
@@ -60,7 +123,7 @@ hal::Status StorageFile::write(std::string_view name, std::span<const std::byte>
 
 hal::Status StorageFile::read(std::string_view name, std::span<std::byte> out,
                               std::size_t& size) noexcept {
-    std::array<char, 4096> p{};
+    Path p{};
     if (!path(name, "", p)) return hal::Status::kInvalidArgument;
     const int fd = ::open(p.data(), O_RDONLY | O_CLOEXEC);
     if (fd < 0) return errno == ENOENT ? hal::Status::kNotFound : hal::Status::kIoError;
@@ -86,17 +149,17 @@ hal::Status StorageFile::read(std::string_view name, std::span<std::byte> out,
 }
 
 hal::Status StorageFile::remove(std::string_view name) noexcept {
-    std::array<char, 4096> p{};
+    Path p{};
     if (!path(name, "", p)) return hal::Status::kInvalidArgument;
     if (::unlink(p.data()) == 0) return hal::Status::kOk;
     return errno == ENOENT ? hal::Status::kNotFound : hal::Status::kIoError;
 }
 
 hal::Status StorageFile::rename(std::string_view from, std::string_view to) noexcept {
-    std::array<char, 4096> a{}, b{};
+    Path a{}, b{};
     if (!path(from, "", a) || !path(to, "", b)) return hal::Status::kInvalidArgument;
     if (::rename(a.data(), b.data()) == 0) return hal::Status::kOk;
     return errno == ENOENT ? hal::Status::kNotFound : hal::Status::kIoError;
 }
 
-}  // namespace solar::host_sim
+}  // namespace solar::posix
