@@ -12,6 +12,25 @@ if(NOT TARGET Eigen3::Eigen)
                                                  ${SOLAR_EIGEN3_INCLUDE_DIR})
 endif()
 
+# Header-only libraries from Debian's -dev packages that the car computer's programs use too
+# (toml++ for the car's config file, CLI11 for their command lines). A cross build must not put
+# the host's /usr/include on its path (its C library headers would shadow the target's), so it
+# sees each library through a folder holding only a link to it.
+set(SOLAR_HEADER_LINKS ${CMAKE_BINARY_DIR}/_header_links)
+foreach(lib toml++ CLI)
+  if(NOT EXISTS /usr/include/${lib})
+    message(FATAL_ERROR "/usr/include/${lib} is missing: run tools/setup-deps.sh")
+  endif()
+  file(MAKE_DIRECTORY ${SOLAR_HEADER_LINKS})
+  file(CREATE_LINK /usr/include/${lib} ${SOLAR_HEADER_LINKS}/${lib} SYMBOLIC)
+endforeach()
+add_library(solar_tomlplusplus INTERFACE)
+add_library(solar::tomlplusplus ALIAS solar_tomlplusplus)
+target_include_directories(solar_tomlplusplus SYSTEM INTERFACE ${SOLAR_HEADER_LINKS}/toml++)
+add_library(solar_cli11 INTERFACE)
+add_library(solar::cli11 ALIAS solar_cli11)
+target_include_directories(solar_cli11 SYSTEM INTERFACE ${SOLAR_HEADER_LINKS})
+
 if(SOLAR_BUILD_TESTS)
   if(CMAKE_CROSSCOMPILING)
     # Debian's `googletest` package ships the sources: build them for the target.

@@ -9,7 +9,7 @@ packages=(
   clang-format clang-tidy
   libeigen3-dev
   libopencv-dev
-  libcli11-dev nlohmann-json3-dev libfmt-dev
+  libcli11-dev nlohmann-json3-dev libfmt-dev libtomlplusplus-dev
   googletest libgtest-dev libgmock-dev libbenchmark-dev
   crossbuild-essential-arm64 qemu-user
 )

@@ -16,3 +16,11 @@ if(SOLAR_BUILD_TOOLS)
     LIBS solar::host_sim
     LABELS sim)
 endif()
+
+# The car computer's devices against the nearest real things a host has (a temporary sysfs
+# tree, a PCA9685 register model, recorded evdev streams); the real kernel drivers are met in
+# tests/target.
+solar_add_gtest(NAME test_linux_car
+  SOURCES linux_car/test_servos.cpp linux_car/test_rc_config.cpp
+  LIBS solar::linux_car
+  LABELS unit)

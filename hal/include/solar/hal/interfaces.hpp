@@ -42,6 +42,15 @@ concept RcInput = requires(R r, const R cr) {
     noexcept->std::convertible_to<std::size_t>;
 };
 
+// An RC input whose pulses arrive over CAN (an RC bridge node): the app decodes the frames,
+// hands each complete sample to feed(), and latest() returns it (stale samples are the app's
+// RC timeout).
+template <class R>
+concept RcFedByCan = RcInput<R> && requires(R r, const RcSample& s) {
+    { r.feed(s) }
+    noexcept->std::same_as<void>;
+};
+
 // A CAN node. receive() never returns this node's own transmissions (SocketCAN's default,
 // CAN_RAW_RECV_OWN_MSGS off): a frame with one of our ids is another node's. The transmit
 // whitelist is part of the contract: once set, send() refuses other ids (kRejected). An empty

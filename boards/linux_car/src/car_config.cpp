@@ -1,0 +1,294 @@
+// The car's TOML configuration (toml++): each known key read into CarConfig with its type and
+// range checked; anything unknown, mistyped or out of range is an error naming file:line: key.
+#include "solar/linux_car/car_config.hpp"
+
+#define TOML_HEADER_ONLY 1
+#define TOML_EXCEPTIONS 1
+#include <toml.h>
+
+#include <fstream>
+#include <functional>
+#include <map>
+#include <sstream>
+
+namespace solar::linux_car {
+namespace {
+
+struct ConfigError {
+    std::string text;
+};
+
+class Reader {
+public:
+    Reader(const std::string& name, CarConfig& cfg) : name_(name), cfg_(cfg) {}
+
+    void section(const toml::table& root) {
+        for (auto&& [key, node] : root) {
+            const std::string k(key.str());
+            const toml::table* t = node.as_table();
+            if (!t) fail(node, k, "expected a [section]");
+            if (k == "camera")
+                camera(*t);
+            else if (k == "servo")
+                servo(*t);
+            else if (k == "rc")
+                rc(*t);
+            else if (k == "can")
+                keys(*t, "can", {{"interface", [&](const toml::node& n, const std::string& q) {
+                                      cfg_.can_interface = text<16>(n, q);
+                                  }}});
+            else if (k == "storage")
+                keys(*t, "storage", {{"folder", [&](const toml::node& n, const std::string& q) {
+                                          cfg_.storage_folder = text<128>(n, q);
+                                      }}});
+            else if (k == "watchdog")
+                keys(*t, "watchdog",
+                     {{"device",
+                       [&](const toml::node& n, const std::string& q) {
+                           cfg_.watchdog_device = text<128>(n, q);
+                       }},
+                      {"timeout_s", [&](const toml::node& n, const std::string& q) {
+                           cfg_.watchdog_timeout_s = static_cast<int>(integer(n, q, 1, 60));
+                       }}});
+            else if (k == "drive")
+                keys(*t, "drive",
+                     {{"steer_limit_rad",
+                       [&](const toml::node& n, const std::string& q) {
+                           cfg_.steer_limit_rad = real(n, q, 0.05, 1.5);
+                       }},
+                      {"max_speed_mps", [&](const toml::node& n, const std::string& q) {
+                           cfg_.max_speed_mps = real(n, q, 0.1, 30);
+                       }}});
+            else
+                fail(node, k, "unknown section (camera, servo, rc, can, storage, watchdog, drive)");
+        }
+    }
+
+private:
+    using Handler = std::function<void(const toml::node&, const std::string&)>;
+
+    [[noreturn]] void fail(const toml::node& n, const std::string& key, const std::string& what) {
+        std::ostringstream s;
+        s << name_ << ":" << n.source().begin.line << ": " << key << ": " << what;
+        throw ConfigError{s.str()};
+    }
+    void keys(const toml::table& t, const std::string& section,
+              const std::map<std::string, Handler>& handlers) {
+        for (auto&& [key, node] : t) {
+            const std::string k(key.str());
+            const std::string q = section + "." + k;
+            const auto h = handlers.find(k);
+            if (h == handlers.end()) {
+                std::string known;
+                for (const auto& [name, fn] : handlers) known += (known.empty() ? "" : ", ") + name;
+                fail(node, q, "unknown key (" + section + " has " + known + ")");
+            }
+            h->second(node, q);
+        }
+    }
+    long long integer(const toml::node& n, const std::string& q, long long lo, long long hi) {
+        const auto v = n.value_exact<std::int64_t>();
+        if (!v) fail(n, q, "expected an integer");
+        if (*v < lo || *v > hi)
+            fail(n, q, "must be in " + std::to_string(lo) + ".." + std::to_string(hi));
+        return *v;
+    }
+    double real(const toml::node& n, const std::string& q, double lo, double hi) {
+        const auto v = n.value<double>();  // an integer is a number too
+        if (!v || n.is_boolean()) fail(n, q, "expected a number");
+        if (!(*v >= lo && *v <= hi)) {
+            std::ostringstream s;
+            s << "must be in " << lo << ".." << hi;
+            fail(n, q, s.str());
+        }
+        return *v;
+    }
+    bool boolean(const toml::node& n, const std::string& q) {
+        const auto v = n.value_exact<bool>();
+        if (!v) fail(n, q, "expected true or false");
+        return *v;
+    }
+    template <std::size_t N>
+    Text<N> text(const toml::node& n, const std::string& q) {
+        const auto v = n.value_exact<std::string>();
+        if (!v) fail(n, q, "expected a string");
+        if (v->size() + 1 > N) fail(n, q, "longer than " + std::to_string(N - 1) + " characters");
+        return Text<N>(*v);
+    }
+    std::string choice(const toml::node& n, const std::string& q,
+                       std::initializer_list<const char*> options) {
+        const auto v = n.value_exact<std::string>();
+        std::string list;
+        for (const char* o : options) list += (list.empty() ? "" : ", ") + std::string(o);
+        if (!v) fail(n, q, "expected one of " + list);
+        for (const char* o : options)
+            if (*v == o) return *v;
+        fail(n, q, "'" + *v + "' is none of " + list);
+    }
+
+    void camera(const toml::table& t) {
+        keys(t, "camera",
+             {{"device", [&](const toml::node& n,
+                             const std::string& q) { cfg_.camera_device = text<128>(n, q); }},
+              {"width",
+               [&](const toml::node& n, const std::string& q) {
+                   cfg_.camera_width = static_cast<int>(integer(n, q, 32, 4096));
+               }},
+              {"height",
+               [&](const toml::node& n, const std::string& q) {
+                   cfg_.camera_height = static_cast<int>(integer(n, q, 24, 4096));
+               }},
+              {"fps",
+               [&](const toml::node& n, const std::string& q) {
+                   cfg_.camera_fps = static_cast<int>(integer(n, q, 5, 120));
+               }},
+              {"roi_top_row",
+               [&](const toml::node& n, const std::string& q) {
+                   cfg_.roi_top_row = static_cast<int>(integer(n, q, 0, 4000));
+               }},
+              {"format", [&](const toml::node& n, const std::string& q) {
+                   const std::string f = choice(n, q, {"yuyv", "grey", "rgb24"});
+                   cfg_.camera_format = f == "yuyv"   ? hal::PixelFormat::kYuyv
+                                        : f == "grey" ? hal::PixelFormat::kLuma8
+                                                      : hal::PixelFormat::kRgb8;
+               }}});
+    }
+    void servo_channel(const toml::node& node, const std::string& q, ServoChannelConfig& c) {
+        const toml::table* t = node.as_table();
+        if (!t)
+            fail(node, q, "expected a table (chip, channel, min_us, centre_us, max_us, reverse)");
+        keys(*t, q,
+             {{"chip",
+               [&](const toml::node& n, const std::string& k) {
+                   c.pwm.chip = static_cast<int>(integer(n, k, 0, 63));
+               }},
+              {"channel",
+               [&](const toml::node& n, const std::string& k) {
+                   c.pwm.channel = c.pca_channel = static_cast<int>(integer(n, k, 0, 15));
+               }},
+              {"min_us",
+               [&](const toml::node& n, const std::string& k) {
+                   c.cal.min.us = static_cast<std::int32_t>(integer(n, k, 500, 2500));
+               }},
+              {"centre_us",
+               [&](const toml::node& n, const std::string& k) {
+                   c.cal.centre.us = static_cast<std::int32_t>(integer(n, k, 500, 2500));
+               }},
+              {"max_us",
+               [&](const toml::node& n, const std::string& k) {
+                   c.cal.max.us = static_cast<std::int32_t>(integer(n, k, 500, 2500));
+               }},
+              {"reverse",
+               [&](const toml::node& n, const std::string& k) { c.cal.reverse = boolean(n, k); }}});
+        if (!c.cal.valid()) fail(node, q, "needs min_us < centre_us < max_us");
+    }
+    void servo(const toml::table& t) {
+        keys(t, "servo",
+             {{"kind",
+               [&](const toml::node& n, const std::string& q) {
+                   cfg_.servo_kind = choice(n, q, {"sysfs_pwm", "pca9685"}) == "sysfs_pwm"
+                                         ? ServoKind::kSysfsPwm
+                                         : ServoKind::kPca9685;
+               }},
+              {"rate_hz",
+               [&](const toml::node& n, const std::string& q) {
+                   cfg_.servo_rate_hz = static_cast<int>(integer(n, q, 40, 330));
+               }},
+              {"sysfs_root", [&](const toml::node& n,
+                                 const std::string& q) { cfg_.sysfs_pwm_root = text<128>(n, q); }},
+              {"i2c_bus",
+               [&](const toml::node& n, const std::string& q) {
+                   cfg_.i2c_bus = static_cast<int>(integer(n, q, 0, 255));
+               }},
+              {"i2c_address",
+               [&](const toml::node& n, const std::string& q) {
+                   cfg_.i2c_address = static_cast<int>(integer(n, q, 0x03, 0x77));
+               }},
+              {"oscillator_hz",
+               [&](const toml::node& n, const std::string& q) {
+                   cfg_.pca9685_oscillator_hz = real(n, q, 20e6, 30e6);
+               }},
+              {"steer", [&](const toml::node& n,
+                            const std::string& q) { servo_channel(n, q, cfg_.servo[0]); }},
+              {"throttle", [&](const toml::node& n, const std::string& q) {
+                   servo_channel(n, q, cfg_.servo[1]);
+               }}});
+    }
+    void rc(const toml::table& t) {
+        GamepadMapping& g = cfg_.gamepad;
+        keys(t, "rc",
+             {{"kind",
+               [&](const toml::node& n, const std::string& q) {
+                   cfg_.rc_kind = choice(n, q, {"gamepad", "can_bridge"}) == "gamepad"
+                                      ? RcKind::kGamepad
+                                      : RcKind::kCanBridge;
+               }},
+              {"device", [&](const toml::node& n,
+                             const std::string& q) { cfg_.gamepad_device = text<128>(n, q); }},
+              {"steer_axis",
+               [&](const toml::node& n, const std::string& q) {
+                   g.steer_axis = static_cast<int>(integer(n, q, 0, ABS_MAX));
+               }},
+              {"throttle_axis",
+               [&](const toml::node& n, const std::string& q) {
+                   g.throttle_axis = static_cast<int>(integer(n, q, 0, ABS_MAX));
+               }},
+              {"steer_invert",
+               [&](const toml::node& n, const std::string& q) { g.steer_invert = boolean(n, q); }},
+              {"throttle_invert", [&](const toml::node& n,
+                                      const std::string& q) { g.throttle_invert = boolean(n, q); }},
+              {"dead_band", [&](const toml::node& n,
+                                const std::string& q) { g.dead_band = real(n, q, 0, 0.5); }},
+              {"mode_axis",
+               [&](const toml::node& n, const std::string& q) {
+                   g.mode_axis = static_cast<int>(integer(n, q, -1, ABS_MAX));
+               }},
+              {"silence_timeout_ms",
+               [&](const toml::node& n, const std::string& q) {
+                   g.silence_timeout_ns = integer(n, q, 0, 60'000) * hal::kNsPerMs;
+               }},
+              {"mode_channel",
+               [&](const toml::node& n, const std::string& q) {
+                   cfg_.rc_mode_channel = g.mode_channel =
+                       static_cast<std::size_t>(integer(n, q, 2, 7));
+               }},
+              {"mode_buttons", [&](const toml::node& n, const std::string& q) {
+                   const toml::array* a = n.as_array();
+                   if (!a || a->size() != 3)
+                       fail(n, q, "expected three button codes [low, middle, high]");
+                   for (std::size_t i = 0; i < 3; ++i)
+                       g.mode_buttons[i] = static_cast<int>(integer(*a->get(i), q, 0, KEY_MAX));
+               }}});
+    }
+
+    const std::string& name_;
+    CarConfig& cfg_;
+};
+
+}  // namespace
+
+std::string parse_car_config(std::string_view text, const std::string& name, CarConfig& cfg) {
+    CarConfig out = cfg;  // nothing changes unless all of it is good
+    try {
+        const toml::table root = toml::parse(text, name);
+        Reader(name, out).section(root);
+    } catch (const toml::parse_error& e) {
+        std::ostringstream s;
+        s << name << ":" << e.source().begin.line << ": " << e.description();
+        return s.str();
+    } catch (const ConfigError& e) {
+        return e.text;
+    }
+    cfg = out;
+    return {};
+}
+
+std::string load_car_config(const std::string& path, CarConfig& cfg) {
+    std::ifstream f(path);
+    if (!f) return path + ": cannot be read";
+    std::stringstream s;
+    s << f.rdbuf();
+    return parse_car_config(s.str(), path, cfg);
+}
+
+}  // namespace solar::linux_car
