@@ -15,9 +15,8 @@ if(CMAKE_CROSSCOMPILING)
   set_property(DIRECTORY APPEND PROPERTY LABELS cross)
 endif()
 
-add_library(solar_test_support STATIC support/alloc_counter.cpp)
-target_include_directories(solar_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
-target_link_libraries(solar_test_support PRIVATE solar::warnings)
+# The allocation counter lives with the self-test (which counts on the car too).
+add_library(solar_test_support ALIAS solar_alloc_counter)
 
 add_subdirectory(core)
 add_subdirectory(hal)

@@ -140,7 +140,8 @@ public:
             r.refused = "the CAN bus refused to pass every frame to the receiver";
         if (d_.can.set_tx_whitelist(kTxIds) != hal::Status::kOk && r.refused.empty())
             r.refused = "the CAN bus refused the transmit whitelist";
-        refused_ = r.refused;
+        if (refused_.empty()) refused_ = r.refused;  // a pre-arm refusal (refuse()) stands
+        r.refused = refused_;
         const PairReport models = load_models(d_.storage, kModelName, b_);
         r.steer = models.steer;
         r.throttle = models.throttle;
@@ -150,6 +151,12 @@ public:
         last_frame_ns_ = d_.clock.now_ns();  // the camera's silence is counted from boot
         last_save_ns_ = last_frame_ns_;
         return r;
+    }
+
+    // A pre-arm check failed (e.g. the board's self-test at start-up): the car never arms, and
+    // boot() reports `why`. Call before boot(); `why` must outlive the loop.
+    void refuse(std::string_view why) noexcept {
+        if (refused_.empty()) refused_ = why;
     }
 
     // One step: waits for the next frame (at most one frame period), then decides.
@@ -177,6 +184,7 @@ public:
 
         Inputs in;
         in.now_ns = t0;
+        receive_can(in, t0);  // first: an RC bridge's pulses arrive over the bus
         const hal::RcSample rc = d_.rc.latest();
         in.stick_steer = s_.rc_steer.to_normalised(rc.pulse[0]);
         in.stick_throttle = s_.rc_throttle.to_normalised(rc.pulse[1]);
@@ -186,6 +194,10 @@ public:
         in.rc_valid = rc.valid;
         in.rc_stamp_ns = rc.stamp_ns;
         in.frame_stamp_ns = last_frame_ns_;
+        // A camera that can tell it has failed (a V4L2 device error, an unplug) is stale at
+        // once, not after the timeout.
+        if constexpr (requires { d_.camera.streaming(); })
+            in.camera_gone = !frame_ && !d_.camera.streaming();
         in.last_step_ns = last_step_ns_;
         in.servo_fault = servo_fault_;
         // Lost for how long while the learner steered (as of the previous frame): counted from
@@ -194,7 +206,6 @@ public:
             modes_.mode() == Mode::kAutoSteer || modes_.mode() == Mode::kAutoFull;
         if (!was_steering) steering_since_ns_ = t0;
         in.lost_for_ns = lost_ ? t0 - std::max(lost_since_ns_, steering_since_ns_) : 0;
-        receive_can(in, t0);
         if (in.command) {
             route_ = in.command->route;
             // Fail closed: every command carries the host's limit, 0 stands the car still.
@@ -322,8 +333,25 @@ private:
                     in.heartbeat_ns = now_ns;
                     break;
                 case can::Receiver::Kind::kRcBridgeA:
+                    ++counters_.rc_bridge_frames;
+                    for (std::size_t i = 0; i < 4; ++i)
+                        bridge_.pulse[i].us =
+                            static_cast<std::int32_t>(can::get(f, can::kRcBridgeASignals[i]));
+                    bridge_a_ = true;
+                    break;
                 case can::Receiver::Kind::kRcBridgeB:
-                    ++counters_.rc_bridge_frames;  // read by boards whose RC comes over CAN
+                    ++counters_.rc_bridge_frames;
+                    // A sample is whole with both frames: B (in sequence) completes the A before.
+                    if constexpr (hal::RcFedByCan<typename B::Rc>) {
+                        if (!bridge_a_) break;
+                        for (std::size_t i = 0; i < 3; ++i)
+                            bridge_.pulse[4 + i].us =
+                                static_cast<std::int32_t>(can::get(f, can::kRcBridgeBSignals[i]));
+                        bridge_.valid = can::get(f, can::kRcBridgeBSignals[3]) != 0;
+                        bridge_.stamp_ns = now_ns;
+                        d_.rc.feed(bridge_);
+                        bridge_a_ = false;
+                    }
                     break;
                 case can::Receiver::Kind::kDropped:
                     break;
@@ -556,6 +584,8 @@ private:
     bool saving_ = false, save_wanted_ = false, may_save_ = true;
     bool servo_fault_ = false;
     std::string_view refused_;
+    hal::RcSample bridge_{};  // the RC bridge's sample being assembled (RC_BRIDGE_A, then B)
+    bool bridge_a_ = false;
     std::uint8_t tlm_counter_ = 0;
     std::array<hal::CanFrame, kLoggedCan> rx_{};
     std::array<hal::CanFrame, 2> tx_{};

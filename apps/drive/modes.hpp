@@ -113,7 +113,8 @@ struct Inputs {
     SwitchPosition mode_switch = SwitchPosition::kLow;
     bool rc_valid = false;
     hal::StampNs rc_stamp_ns = 0;
-    hal::StampNs frame_stamp_ns = 0;           // the latest camera frame
+    hal::StampNs frame_stamp_ns = 0;  // the latest camera frame
+    bool camera_gone = false;         // the camera reported a device error or unplug: stale at once
     std::optional<can::Command> command;       // the last CAN command that passed the receiver
     bool can_disarm = false;                   // any frame this step carried a disarm
     std::optional<hal::StampNs> heartbeat_ns;  // when a heartbeat arrived this step
@@ -223,7 +224,7 @@ private:
         return have_heartbeat_ && now_ns - last_heartbeat_ns_ <= cfg_.heartbeat_timeout_ns;
     }
     [[nodiscard]] FailsafeCause failsafe_cause(const Inputs& in) const noexcept {
-        if (in.now_ns - in.frame_stamp_ns > cfg_.camera_timeout_ns)
+        if (in.camera_gone || in.now_ns - in.frame_stamp_ns > cfg_.camera_timeout_ns)
             return FailsafeCause::kStaleCamera;
         if (!in.rc_valid || in.now_ns - in.rc_stamp_ns > cfg_.rc_timeout_ns)
             return FailsafeCause::kRcLost;

@@ -1,0 +1,110 @@
+// solar-drive on the car computer: loads /etc/solar/car.toml, opens the devices, runs the
+// self-test's pre-arm checks (a failed one refuses arming, and says which), then drives until
+// SIGTERM/SIGINT, printing mode changes and failsafes; tells systemd when it is ready.
+#include <CLI/CLI.hpp>
+#include <csignal>
+#include <cstdio>
+
+#include "checks.hpp"
+#include "drive/drive_loop.hpp"
+
+namespace {
+using solar::hal::kNsPerS;
+namespace drive = solar::drive;
+namespace lc = solar::linux_car;
+
+volatile std::sig_atomic_t g_stop = 0;
+void on_signal(int) {
+    g_stop = 1;
+}
+
+lc::CarConfig g_cfg = lc::kDefaultCar;
+drive::Brain g_brain;  // the learner: static storage
+std::array<char, 256> g_refusal{};
+
+drive::Settings settings_for(const lc::CarConfig& c) {
+    drive::Settings s;
+    s.safety = drive::SafetyConfig::for_frame_period(kNsPerS / c.camera_fps);
+    s.roi_top_row = c.roi_top_row;
+    s.steer_limit_rad = c.steer_limit_rad;
+    s.max_speed_mps = c.max_speed_mps;
+    return s;
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+    CLI::App app{"solar-drive: the road follower on the car computer"};
+    std::string config = "/etc/solar/car.toml";
+    long long max_steps = 0;
+    app.add_option("--config", config, "the car's configuration file")->capture_default_str();
+    app.add_option("--steps", max_steps, "stop after this many loop steps (0: run until a signal)");
+    CLI11_PARSE(app, argc, argv);
+    if (const std::string e = lc::load_car_config(config, g_cfg); !e.empty()) {
+        std::fprintf(stderr, "solar-drive: %s\n", e.c_str());
+        return 2;
+    }
+    std::signal(SIGTERM, on_signal);
+    std::signal(SIGINT, on_signal);
+
+    static lc::LinuxCarBoard::Devices dev(g_cfg);
+    solar::selftest::Context ctx{
+        dev,
+        g_cfg,
+        dev.camera.open(),
+        dev.servo.open(),
+        dev.rc.open(),
+        g_cfg.can_interface.empty() ? solar::hal::Status::kOk : dev.can.open(),
+        dev.watchdog.open()};
+    std::printf("solar-drive: pre-arm checks\n");
+    const auto checks = solar::selftest::run_checks(ctx, true, stdout);
+    static drive::DriveLoop<lc::LinuxCarBoard> loop(dev, g_brain, settings_for(g_cfg));
+    if (checks.failed > 0) {
+        std::size_t n = 0;
+        for (int i = 0; i < checks.failed; ++i) {
+            const auto name = checks.failed_names[static_cast<std::size_t>(i)];
+            n += static_cast<std::size_t>(std::snprintf(
+                g_refusal.data() + n, g_refusal.size() - n, "%s%.*s",
+                i ? ", " : "pre-arm check failed: ", static_cast<int>(name.size()), name.data()));
+            if (n >= g_refusal.size()) break;
+        }
+        loop.refuse(g_refusal.data());
+    }
+    const drive::BootReport boot = loop.boot();
+    std::printf(
+        "solar-drive: model %s (regressions %s), %s\n", drive::to_string(boot.steer.state).data(),
+        boot.regression_loaded ? "loaded" : "empty", boot.ok() ? "may arm" : "REFUSES TO ARM");
+    if (!boot.ok())
+        std::printf("solar-drive: refused: %.*s\n", static_cast<int>(boot.refused.size()),
+                    boot.refused.data());
+    std::fflush(stdout);
+    dev.watchdog.systemd().send("READY=1");
+
+    drive::Mode mode = drive::Mode::kDisarmed;
+    drive::FailsafeCause cause = drive::FailsafeCause::kNone;
+    solar::hal::StampNs last_frame_ns = dev.clock.now_ns();
+    for (long long step = 0; !g_stop && (max_steps == 0 || step < max_steps); ++step) {
+        const drive::StepRecord r = loop.step();
+        const double t_s = static_cast<double>(r.stamp_ns) * 1e-9;
+        if (r.mode != mode || r.cause != cause) {
+            if (r.mode == drive::Mode::kFailsafe)
+                std::printf("solar-drive: %.3f s failsafe cause %d, %.0f ms after the last frame\n",
+                            t_s, static_cast<int>(r.cause),
+                            static_cast<double>(r.stamp_ns - last_frame_ns) * 1e-6);
+            else
+                std::printf("solar-drive: %.3f s mode %s\n", t_s, drive::to_string(r.mode).data());
+            std::fflush(stdout);
+            mode = r.mode;
+            cause = r.cause;
+        }
+        if (r.have_frame) last_frame_ns = loop.frame()->stamp_ns;
+    }
+    dev.watchdog.systemd().send("STOPPING=1");
+    const auto& n = loop.counters();
+    const bool saved = loop.save(dev.clock.now_ns());
+    std::printf(
+        "solar-drive: stopped: %llu steps, %llu frames, %llu lessons, %llu saves; final save %s\n",
+        static_cast<unsigned long long>(n.steps), static_cast<unsigned long long>(n.frames),
+        static_cast<unsigned long long>(n.lessons), static_cast<unsigned long long>(n.saves),
+        saved ? "written" : "not written");
+    return 0;
+}

@@ -1,0 +1,19 @@
+# apps/selftest: the on-target self-test (linux_car) and the allocation counter it and the
+# tests use.
+add_library(solar_alloc_counter STATIC alloc_counter.cpp)
+target_include_directories(solar_alloc_counter PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(solar_alloc_counter PRIVATE solar::warnings)
+
+# The checks, shared with solar-drive's pre-arm checks on the car.
+add_library(solar_selftest_checks STATIC checks.cpp check_loop.cpp)
+target_include_directories(solar_selftest_checks PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(solar_selftest_checks PUBLIC solar::linux_car solar::drive
+                      PRIVATE solar_alloc_counter solar::warnings)
+target_compile_definitions(solar_selftest_checks PUBLIC EIGEN_RUNTIME_NO_MALLOC)
+
+if(SOLAR_BOARD STREQUAL "linux_car")
+  add_executable(solar-selftest main.cpp)
+  target_link_libraries(solar-selftest PRIVATE solar_selftest_checks solar_alloc_counter
+                        solar::cli11 solar::warnings)
+  install(TARGETS solar-selftest RUNTIME DESTINATION bin)
+endif()

@@ -1,0 +1,89 @@
+// The on-target self-test's checks, a fixed static table: each prints PASS|FAIL|SKIP with a
+// detail; `mandatory` ones gate arming (solar-drive runs them as its pre-arm checks).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <cstdio>
+#include <span>
+#include <string_view>
+
+#include "solar/linux_car/board.hpp"
+
+namespace solar::selftest {
+
+enum class Verdict : std::uint8_t { kPass, kFail, kSkip };
+
+struct Outcome {
+    Verdict verdict = Verdict::kSkip;
+    std::array<char, 200> detail{};
+};
+
+struct Context {
+    linux_car::LinuxCarBoard::Devices& dev;
+    const linux_car::CarConfig& cfg;
+    // Opening results (the devices are opened once, before the checks).
+    hal::Status camera_open, servo_open, rc_open, can_open, watchdog_open;
+};
+
+struct Check {
+    std::string_view name;
+    bool mandatory;
+    bool pre_arm;  // also run by solar-drive before it may arm (quick, no moving outputs)
+    Outcome (*run)(Context&) noexcept;
+};
+
+template <class... A>
+Outcome outcome(Verdict v, const char* fmt, A... args) noexcept {
+    Outcome o;
+    o.verdict = v;
+    std::snprintf(o.detail.data(), o.detail.size(), fmt, args...);
+    return o;
+}
+
+Outcome check_camera(Context& c) noexcept;
+Outcome check_servo(Context& c) noexcept;
+Outcome check_can(Context& c) noexcept;
+Outcome check_rc(Context& c) noexcept;
+Outcome check_storage(Context& c) noexcept;
+Outcome check_watchdog(Context& c) noexcept;
+Outcome check_loop(Context& c) noexcept;
+
+inline constexpr std::array<Check, 7> kChecks{{
+    {"camera", true, true, check_camera},
+    {"servo", true, true, check_servo},
+    {"can", true, true, check_can},
+    {"rc", true, true, check_rc},
+    {"storage", true, true, check_storage},
+    {"watchdog", true, true, check_watchdog},
+    {"control_loop", true, false, check_loop},
+}};
+
+struct Summary {
+    int passed = 0, failed = 0, skipped = 0;
+    std::array<std::string_view, kChecks.size()> failed_names{};
+};
+
+// Runs the checks (all, or only the pre-arm ones) and prints one line each to `out`.
+inline Summary run_checks(Context& c, bool pre_arm_only, std::FILE* out) noexcept {
+    Summary s;
+    for (const Check& k : kChecks) {
+        if (pre_arm_only && !k.pre_arm) continue;
+        const Outcome o = k.run(c);
+        const char* word = o.verdict == Verdict::kPass   ? "PASS"
+                           : o.verdict == Verdict::kFail ? "FAIL"
+                                                         : "SKIP";
+        std::fprintf(out, "%s %.*s: %s\n", word, static_cast<int>(k.name.size()), k.name.data(),
+                     o.detail.data());
+        if (o.verdict == Verdict::kPass) ++s.passed;
+        if (o.verdict == Verdict::kSkip) ++s.skipped;
+        if (o.verdict == Verdict::kFail) {
+            if (k.mandatory) s.failed_names[static_cast<std::size_t>(s.failed)] = k.name;
+            ++s.failed;
+        }
+    }
+    std::fflush(out);
+    return s;
+}
+
+}  // namespace solar::selftest
