@@ -236,6 +236,16 @@ struct RcBridge {
     return f;
 }
 
+[[nodiscard]] inline Status unpack_status(const hal::CanFrame& f) noexcept {
+    const auto& s = kStatusSignals;
+    Status st;
+    st.loop_time_us = get(f, s[0]);
+    st.failsafe_cause = static_cast<std::uint8_t>(get(f, s[1]));
+    st.match = get(f, s[2]);
+    st.can_dropped = get(f, s[3]);
+    return st;
+}
+
 // The RC bridge sends both frames; channels 1-4 come in A, 5-7 and the flags in B.
 [[nodiscard]] inline std::array<hal::CanFrame, 2> pack(const RcBridge& rc) noexcept {
     std::array<hal::CanFrame, 2> out{frame_for(kIdRcBridgeA), frame_for(kIdRcBridgeB)};

@@ -181,16 +181,21 @@ Outcome check_storage(Context& c) noexcept {
                    w2 ? "ok" : "failed", r2 ? "ok" : "differs", no_temp ? "yes" : "no");
 }
 
+// Opens the watchdog (its countdown starts), kicks it, and closes it with the magic character
+// (the countdown stops): the checks that follow take longer than a watchdog waits.
 Outcome check_watchdog(Context& c) noexcept {
     if (c.cfg.watchdog_device.empty())
         return outcome(Verdict::kSkip, "no hardware watchdog configured");
     auto& w = c.dev.watchdog;
-    if (c.watchdog_open != hal::Status::kOk || !w.device_open())
+    if (w.open() != hal::Status::kOk || !w.device_open())
         return outcome(Verdict::kFail, "%s cannot open", c.cfg.watchdog_device.c_str());
     const std::uint64_t before = w.kicks();
     w.kick();
-    return outcome(w.kicks() == before + 1 ? Verdict::kPass : Verdict::kFail,
-                   "%s open, timeout %lld s, kicked", c.cfg.watchdog_device.c_str(),
+    const bool kicked = w.kicks() == before + 1;
+    w.close();
+    return outcome(kicked ? Verdict::kPass : Verdict::kFail,
+                   "%s opened, timeout %lld s, kicked, closed with the magic character",
+                   c.cfg.watchdog_device.c_str(),
                    static_cast<long long>(w.timeout_ns() / hal::kNsPerS));
 }
 

@@ -23,7 +23,7 @@ struct Context {
     linux_car::LinuxCarBoard::Devices& dev;
     const linux_car::CarConfig& cfg;
     // Opening results (the devices are opened once, before the checks).
-    hal::Status camera_open, servo_open, rc_open, can_open, watchdog_open;
+    hal::Status camera_open, servo_open, rc_open, can_open;
 };
 
 struct Check {

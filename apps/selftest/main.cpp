@@ -26,8 +26,7 @@ int main(int argc, char** argv) {
         dev.camera.open(),
         dev.servo.open(),
         dev.rc.open(),
-        g_cfg.can_interface.empty() ? solar::hal::Status::kOk : dev.can.open(),
-        dev.watchdog.open()};
+        g_cfg.can_interface.empty() ? solar::hal::Status::kOk : dev.can.open()};
     const auto s = solar::selftest::run_checks(ctx, false, stdout);
     std::printf("%d passed, %d failed, %d skipped\n", s.passed, s.failed, s.skipped);
     return s.failed == 0 ? 0 : 1;

@@ -53,8 +53,7 @@ int main(int argc, char** argv) {
         dev.camera.open(),
         dev.servo.open(),
         dev.rc.open(),
-        g_cfg.can_interface.empty() ? solar::hal::Status::kOk : dev.can.open(),
-        dev.watchdog.open()};
+        g_cfg.can_interface.empty() ? solar::hal::Status::kOk : dev.can.open()};
     std::printf("solar-drive: pre-arm checks\n");
     const auto checks = solar::selftest::run_checks(ctx, true, stdout);
     static drive::DriveLoop<lc::LinuxCarBoard> loop(dev, g_brain, settings_for(g_cfg));
@@ -69,6 +68,10 @@ int main(int argc, char** argv) {
         }
         loop.refuse(g_refusal.data());
     }
+    // The watchdog's countdown starts now that the loop is about to kick it every step.
+    if (!g_cfg.watchdog_device.empty() && dev.watchdog.open() != solar::hal::Status::kOk)
+        std::printf("solar-drive: %s cannot open: driving without it\n",
+                    g_cfg.watchdog_device.c_str());
     const drive::BootReport boot = loop.boot();
     std::printf(
         "solar-drive: model %s (regressions %s), %s\n", drive::to_string(boot.steer.state).data(),
@@ -81,6 +84,7 @@ int main(int argc, char** argv) {
 
     drive::Mode mode = drive::Mode::kDisarmed;
     drive::FailsafeCause cause = drive::FailsafeCause::kNone;
+    drive::can::RoutePrior route = drive::can::RoutePrior::kNone;
     solar::hal::StampNs last_frame_ns = dev.clock.now_ns();
     for (long long step = 0; !g_stop && (max_steps == 0 || step < max_steps); ++step) {
         const drive::StepRecord r = loop.step();
@@ -95,6 +99,11 @@ int main(int argc, char** argv) {
             std::fflush(stdout);
             mode = r.mode;
             cause = r.cause;
+        }
+        if (r.route != route) {
+            std::printf("solar-drive: %.3f s route prior %d\n", t_s, static_cast<int>(r.route));
+            std::fflush(stdout);
+            route = r.route;
         }
         if (r.have_frame) last_frame_ns = loop.frame()->stamp_ns;
     }

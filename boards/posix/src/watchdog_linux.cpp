@@ -64,13 +64,19 @@ WatchdogLinux::WatchdogLinux(std::string_view device, hal::StampNs timeout_ns) n
 }
 
 WatchdogLinux::~WatchdogLinux() {
+    close();
+}
+
+void WatchdogLinux::close() noexcept {
     if (fd_ < 0) return;
     (void)::write(fd_, "V", 1);
     ::close(fd_);
+    fd_ = -1;
 }
 
 hal::Status WatchdogLinux::open() noexcept {
     if (path_[0] == '\0') return hal::Status::kOk;
+    if (fd_ >= 0) return hal::Status::kOk;
     fd_ = ::open(path_.data(), O_WRONLY | O_CLOEXEC);
     if (fd_ < 0) return hal::Status::kIoError;
     int secs = static_cast<int>((timeout_ns_ + hal::kNsPerS - 1) / hal::kNsPerS);

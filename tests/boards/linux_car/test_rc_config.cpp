@@ -22,7 +22,8 @@ input_event syn() {
     return ev(EV_SYN, SYN_REPORT, 0);
 }
 
-// An Xbox-style pad: sticks -32768..32767, the mode on A / X / Y.
+// An Xbox-style pad: sticks -32768..32767, the mode on A / X / Y (BTN_SOUTH, BTN_NORTH,
+// BTN_WEST in the kernel's names).
 GamepadDecoder pad(GamepadMapping m = {}) {
     GamepadDecoder d(m);
     d.set_range(ABS_X, {-32768, 32767});
@@ -56,13 +57,13 @@ TEST(RcGamepad, SticksBecomePulsesWithADeadBandAndTheDrivesSigns) {
 
 TEST(RcGamepad, ButtonsSetTheModeSwitchAndReleasesDoNot) {
     GamepadDecoder d = pad();
-    play(d, {ev(EV_KEY, BTN_WEST, 1), syn()});
-    EXPECT_EQ(d.pulses()[2].us, 1500);  // teach
-    play(d, {ev(EV_KEY, BTN_WEST, 0), syn()});
-    EXPECT_EQ(d.pulses()[2].us, 1500);  // released: the switch stays
     play(d, {ev(EV_KEY, BTN_NORTH, 1), syn()});
-    EXPECT_EQ(d.pulses()[2].us, 2000);                                    // auto
-    play(d, {ev(EV_KEY, BTN_NORTH, 2), ev(EV_KEY, BTN_EAST, 1), syn()});  // repeat; other button
+    EXPECT_EQ(d.pulses()[2].us, 1500);  // teach (X)
+    play(d, {ev(EV_KEY, BTN_NORTH, 0), syn()});
+    EXPECT_EQ(d.pulses()[2].us, 1500);  // released: the switch stays
+    play(d, {ev(EV_KEY, BTN_WEST, 1), syn()});
+    EXPECT_EQ(d.pulses()[2].us, 2000);                                   // auto (Y)
+    play(d, {ev(EV_KEY, BTN_WEST, 2), ev(EV_KEY, BTN_EAST, 1), syn()});  // repeat; other button
     EXPECT_EQ(d.pulses()[2].us, 2000);
     play(d, {ev(EV_KEY, BTN_SOUTH, 1), syn()});
     EXPECT_EQ(d.pulses()[2].us, 1000);

@@ -21,7 +21,7 @@ struct GamepadMapping {
     double dead_band = 0.05;      // of the half range, around the centre
     // The mode switch: a press of the first, second or third button sets it low (disarmed),
     // middle (teach) or high (auto); or, with mode_axis >= 0, that axis in thirds.
-    std::array<int, 3> mode_buttons{BTN_SOUTH, BTN_WEST, BTN_NORTH};
+    std::array<int, 3> mode_buttons{BTN_SOUTH, BTN_NORTH, BTN_WEST};  // A, X, Y on an Xbox pad
     int mode_axis = -1;
     std::size_t mode_channel = 2;
     // Silence for this long counts as a lost signal; 0 (the default) never does: evdev reports

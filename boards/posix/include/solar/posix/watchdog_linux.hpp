@@ -41,6 +41,7 @@ public:
     WatchdogLinux& operator=(const WatchdogLinux&) = delete;
 
     hal::Status open() noexcept;  // opening starts the countdown
+    void close() noexcept;        // magic close: the countdown stops
     void kick() noexcept;         // the device and systemd's watchdog
     [[nodiscard]] hal::StampNs timeout_ns() const noexcept { return timeout_ns_; }
     [[nodiscard]] bool device_open() const noexcept { return fd_ >= 0; }

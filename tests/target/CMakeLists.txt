@@ -1,0 +1,14 @@
+# tests/target: the emulated car computer (qemu-system-aarch64 with Debian's arm64 kernel). The
+# two guest helpers are built with every preset; the test runs in the aarch64 preset.
+add_executable(solar-target-gamepad vgamepad.cpp)
+target_link_libraries(solar-target-gamepad PRIVATE solar::warnings)
+add_executable(solar-target-can candecode.cpp)
+target_link_libraries(solar-target-can PRIVATE solar::drive_protocol solar::warnings)
+
+if(CMAKE_CROSSCOMPILING AND CMAKE_SYSTEM_PROCESSOR STREQUAL "aarch64" AND
+   SOLAR_BOARD STREQUAL "linux_car")
+  add_test(NAME target.EmulatedCarComputer
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run-target.sh ${CMAKE_BINARY_DIR}/bin
+                   ${CMAKE_BINARY_DIR}/_target)
+  set_tests_properties(target.EmulatedCarComputer PROPERTIES LABELS "target" TIMEOUT 180)
+endif()

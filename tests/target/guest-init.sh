@@ -1,0 +1,123 @@
+#!/bin/sh
+# /init of the emulated car computer (busybox): loads the drivers, makes vcan0, a virtual
+# gamepad, a fake sysfs PWM tree, then runs solar-selftest and a short solar-drive session,
+# and prints SOLAR-TARGET lines that tests/target/run-target.sh reads from the serial console.
+/bin/busybox --install -s /bin
+export PATH=/bin:/solar
+mount -t proc proc /proc
+mount -t sysfs sys /sys
+mount -t devtmpfs dev /dev
+mount -t tmpfs tmp /tmp
+mkdir -p /var/lib/solar /etc/solar
+say() { echo "SOLAR-TARGET: $*"; }
+fail=0
+check() { # name condition-result detail
+  if [ "$2" = 0 ]; then say "PASS $1: $3"; else say "FAIL $1: $3"; fail=1; fi
+}
+
+for m in $(cat /modules/order); do
+  case "$m" in
+    vivid.ko) insmod "/modules/$m" n_devs=1 node_types=0x1 || say "FAIL insmod $m" ;;
+    *) insmod "/modules/$m" || say "FAIL insmod $m" ;;
+  esac
+done
+ip link add dev vcan0 type vcan && ip link set up vcan0
+say "kernel $(uname -r) $(uname -m), modules: $(cut -d' ' -f1 /proc/modules | tr '\n' ' ')"
+
+# The fake sysfs PWM tree (the emulated board has no PWM chip).
+for ch in 0 1; do
+  d=/tmp/pwm/pwmchip0/pwm$ch
+  mkdir -p $d
+  for f in enable period duty_cycle polarity; do echo 0 > $d/$f; done
+done
+echo 2 > /tmp/pwm/pwmchip0/npwm
+: > /tmp/pwm/pwmchip0/export
+
+# The person's gamepad: a uinput device moved by a script through a FIFO.
+mkfifo /tmp/pad
+solar-target-gamepad < /tmp/pad > /tmp/pad.sys &
+exec 3> /tmp/pad
+pad() { echo "$*" >&3; }
+for i in 1 2 3 4 5 6 7 8 9 10; do [ -s /tmp/pad.sys ] && break; sleep 0.2; done
+event=$(ls "$(cat /tmp/pad.sys)" | grep '^event' | head -1)
+say "virtual gamepad /dev/input/$event"
+
+cat > /etc/solar/car.toml <<TOML
+[camera]
+device = "/dev/video0"
+width = 320
+height = 240
+format = "yuyv"
+fps = 30
+roi_top_row = 60
+[servo]
+kind = "sysfs_pwm"
+sysfs_root = "/tmp/pwm"
+[rc]
+kind = "gamepad"
+device = "/dev/input/$event"
+[can]
+interface = "vcan0"
+[storage]
+folder = "/var/lib/solar"
+[watchdog]
+device = "/dev/watchdog"
+timeout_s = 10
+TOML
+
+say "solar-selftest begins"
+solar-selftest --config /etc/solar/car.toml > /tmp/selftest.log 2>&1
+st=$?
+sed 's/^/SOLAR-TARGET: selftest| /' /tmp/selftest.log
+check selftest $st "exit $st, $(tail -1 /tmp/selftest.log)"
+
+say "solar-drive begins"
+candump -L vcan0 > /tmp/candump.log &
+dump=$!
+solar-drive --config /etc/solar/car.toml > /tmp/drive.log 2>&1 &
+drive=$!
+for i in $(seq 1 100); do grep -q "may arm\|REFUSES" /tmp/drive.log 2>/dev/null && break; sleep 0.2; done
+sleep 1
+# Teach: the switch to the middle (X), then steer left and right with a little throttle.
+pad key 307 1; pad key 307 0
+pad axis 1 -6000
+for i in 1 2 3 4; do pad axis 0 -20000; pad sleep 700; pad axis 0 20000; pad sleep 700; done
+pad axis 0 0; pad axis 1 0; pad sleep 500
+sleep 7
+# The host over CAN: auto-steer as the auto flavour and the left branch (commands need two
+# counter steps to be trusted), then the switch to auto (Y): the car steers itself.
+for n in 1 2 3; do cansend vcan0 "$(solar-target-can pack-command 0 2 1 1.0 $n)"; sleep 0.05; done
+sleep 0.5
+pad key 308 1; pad key 308 0
+sleep 1.5
+# A CAN disarm: the car stops and holds until the switch goes low.
+cansend vcan0 "$(solar-target-can pack-command 2 0 1 1.0 4)"
+sleep 1
+# The switch low, then teach again, then the camera is unplugged (the vivid device unbound).
+pad key 304 1; pad key 304 0; pad sleep 300; pad key 307 1; pad key 307 0
+sleep 1.5
+echo vivid.0 > /sys/bus/platform/drivers/vivid/unbind
+sleep 1
+kill -TERM $drive
+wait $drive
+drive_rc=$?
+kill $dump
+exec 3>&-
+sed 's/^/SOLAR-TARGET: drive| /' /tmp/drive.log
+
+grep -q "may arm" /tmp/drive.log; check drive-armable $? "$(grep 'solar-drive: model' /tmp/drive.log)"
+grep -q "mode teach" /tmp/drive.log; check gamepad-teach $? "$(grep -o '[0-9]* lessons' /tmp/drive.log | tail -1) from the gamepad"
+lessons=$(grep -o '[0-9]* lessons' /tmp/drive.log | tail -1 | cut -d' ' -f1)
+[ "${lessons:-0}" -gt 50 ]; check lessons $? "${lessons:-0} lessons (more than 50)"
+grep -q "route prior 1" /tmp/drive.log; check can-route $? "the left route prior from cansend"
+grep -q "mode auto_steer" /tmp/drive.log; check can-mode $? "the auto flavour from cansend (auto_steer)"
+sed -n '/mode auto_steer/,$p' /tmp/drive.log | grep -q "mode disarmed"; check can-disarm $? "disarmed by cansend"
+line=$(grep "failsafe cause 1" /tmp/drive.log | tail -1)
+ms=$(echo "$line" | sed -n 's/.* \([0-9]*\) ms after the last frame/\1/p')
+[ -n "$ms" ] && [ "$ms" -le 100 ]; check camera-loss-failsafe $? "${line:-no failsafe} (at most 100 ms)"
+decoded=$(solar-target-can decode /tmp/candump.log)
+echo "$decoded" | grep -q "modes.* 1" && echo "$decoded" | grep -q "highest failsafe cause 1"
+check candump-telemetry $? "$decoded"
+[ "$drive_rc" = 0 ]; check drive-exit $? "exit $drive_rc"
+if [ $fail = 0 ]; then say "RESULT PASS"; else say "RESULT FAIL"; fi
+poweroff -f
