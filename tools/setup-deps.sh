@@ -12,7 +12,20 @@ packages=(
   libcli11-dev nlohmann-json3-dev libfmt-dev libtomlplusplus-dev
   googletest libgtest-dev libgmock-dev libbenchmark-dev
   crossbuild-essential-arm64 qemu-user
+  qemu-system-arm cpio
 )
+
+sudo=""
+[ "$(id -u)" -eq 0 ] || sudo="sudo"
+export DEBIAN_FRONTEND=noninteractive
+
+# The emulated car computer (tests/target) boots Debian's arm64 kernel and busybox, downloaded
+# (not installed) as arm64 packages: apt must know the architecture.
+if ! dpkg --print-foreign-architectures | grep -qx arm64; then
+  echo "setup-deps: adding the arm64 architecture (for tests/target's kernel and busybox)"
+  $sudo dpkg --add-architecture arm64
+  $sudo apt-get update -qq
+fi
 
 missing=()
 for p in "${packages[@]}"; do
@@ -24,9 +37,6 @@ done
 [ ${#missing[@]} -eq 0 ] && exit 0
 
 echo "setup-deps: installing ${missing[*]}"
-sudo=""
-[ "$(id -u)" -eq 0 ] || sudo="sudo"
-export DEBIAN_FRONTEND=noninteractive
 $sudo apt-get update -qq
 $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
 echo "setup-deps: done"

@@ -4,10 +4,15 @@ add_library(solar_alloc_counter STATIC alloc_counter.cpp)
 target_include_directories(solar_alloc_counter PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(solar_alloc_counter PRIVATE solar::warnings)
 
+# The learner's golden vectors (core only: built with every preset, tested on host and aarch64).
+add_library(solar_golden STATIC golden.cpp)
+target_include_directories(solar_golden PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(solar_golden PUBLIC solar::core PRIVATE solar::warnings)
+
 # The checks, shared with solar-drive's pre-arm checks on the car.
 add_library(solar_selftest_checks STATIC checks.cpp check_loop.cpp)
 target_include_directories(solar_selftest_checks PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(solar_selftest_checks PUBLIC solar::linux_car solar::drive
+target_link_libraries(solar_selftest_checks PUBLIC solar::linux_car solar::drive solar_golden
                       PRIVATE solar_alloc_counter solar::warnings)
 target_compile_definitions(solar_selftest_checks PUBLIC EIGEN_RUNTIME_NO_MALLOC)
 

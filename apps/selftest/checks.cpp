@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "golden_vectors.hpp"
 #include "loop_probe.hpp"
 #include "solar/learn/crc32.hpp"
 #include "solar/posix/sysfs.hpp"
@@ -15,6 +16,7 @@
 
 namespace solar::selftest {
 namespace {
+using config_scalar = drive::config::Scalar;  // the car's learner scalar
 hal::StampNs now_ns() noexcept {
     return posix::ClockMonotonic{}.now_ns();
 }
@@ -197,6 +199,16 @@ Outcome check_watchdog(Context& c) noexcept {
                    "%s opened, timeout %lld s, kicked, closed with the magic character",
                    c.cfg.watchdog_device.c_str(),
                    static_cast<long long>(w.timeout_ns() / hal::kNsPerS));
+}
+
+// This CPU's float learner against the double reference's vectors committed in the repository.
+Outcome check_golden(Context&) noexcept {
+    const double d = golden_distance(golden_run<config_scalar>(), kGoldenReference);
+    return outcome(d <= 1 ? Verdict::kPass : Verdict::kFail,
+                   "encode %d values, decode %d pairs, %d lessons, %d predictions: %.3g of the "
+                   "tolerance (%.0e relative) at worst",
+                   kGoldenValues, kGoldenProbes, kGoldenLessons, kGoldenProbes, d,
+                   kGoldenTolerance);
 }
 
 }  // namespace solar::selftest

@@ -48,14 +48,16 @@ Outcome check_rc(Context& c) noexcept;
 Outcome check_storage(Context& c) noexcept;
 Outcome check_watchdog(Context& c) noexcept;
 Outcome check_loop(Context& c) noexcept;
+Outcome check_golden(Context& c) noexcept;
 
-inline constexpr std::array<Check, 7> kChecks{{
+inline constexpr std::array<Check, 8> kChecks{{
     {"camera", true, true, check_camera},
     {"servo", true, true, check_servo},
     {"can", true, true, check_can},
     {"rc", true, true, check_rc},
     {"storage", true, true, check_storage},
     {"watchdog", true, true, check_watchdog},
+    {"learner_golden", true, true, check_golden},
     {"control_loop", true, false, check_loop},
 }};
 

@@ -4,6 +4,11 @@ solar_add_gtest(NAME test_drive_can
   LABELS unit)
 target_compile_definitions(test_drive_can PRIVATE SOLAR_DBC_FILE="${SOLAR_DBC_FILE}")
 
+solar_add_gtest(NAME test_selftest
+  SOURCES selftest/test_golden.cpp
+  LIBS solar_golden
+  LABELS unit)
+
 if(SOLAR_BUILD_TOOLS AND SOLAR_BOARD STREQUAL "host_sim")
   solar_add_gtest(NAME test_drive_loop
     SOURCES drive/test_drive_loop.cpp

@@ -1,0 +1,41 @@
+// The learner's golden vectors: the committed ones are what the double reference makes, this
+// build's float learner agrees within the documented tolerance (on the host and, cross-built,
+// under qemu-aarch64), and a different learner does not.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+
+#include "golden.hpp"
+#include "golden_vectors.hpp"
+
+namespace solar::selftest {
+namespace {
+
+TEST(Golden, TheCommittedVectorsAreWhatTheDoubleReferenceMakes) {
+    const GoldenResult ref = golden_run<double>();
+    if (const char* path = std::getenv("SOLAR_WRITE_GOLDEN")) {
+        ASSERT_TRUE(write_golden_header(ref, path));
+        GTEST_SKIP() << "written to " << path << "; rebuild and run again";
+    }
+    // %.17g round-trips a double: the same numbers, up to how this CPU's libm rounds.
+    EXPECT_LT(golden_distance(ref, kGoldenReference), 1e-6);
+    EXPECT_EQ(ref.samples, static_cast<std::uint64_t>(kGoldenLessons));
+}
+
+TEST(Golden, TheCarsFloatLearnerAgreesWithinTheTolerance) {
+    const double d = golden_distance(golden_run<float>(), kGoldenReference);
+    RecordProperty("distance_in_tolerances", std::to_string(d));
+    EXPECT_LE(d, 1.0);
+}
+
+TEST(Golden, ALearnerThatDiffersIsCaught) {
+    GoldenResult r = golden_run<double>();
+    r.predict[3] += 1e-2;  // a prediction off by a hundredth of a channel
+    EXPECT_GT(golden_distance(r, kGoldenReference), 1.0);
+    r = golden_run<double>();
+    r.encode_first[0] += 1;
+    EXPECT_GT(golden_distance(r, kGoldenReference), 1.0);
+}
+
+}  // namespace
+}  // namespace solar::selftest
