@@ -4,6 +4,11 @@ solar_add_gtest(NAME test_drive_can
   LABELS unit)
 target_compile_definitions(test_drive_can PRIVATE SOLAR_DBC_FILE="${SOLAR_DBC_FILE}")
 
+solar_add_gtest(NAME test_drive_rc_bridge
+  SOURCES drive/test_rc_bridge.cpp
+  LIBS solar::drive solar::linux_car
+  LABELS unit)
+
 solar_add_gtest(NAME test_selftest
   SOURCES selftest/test_golden.cpp
   LIBS solar_golden
