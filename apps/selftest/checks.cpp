@@ -67,7 +67,11 @@ Outcome check_servo(Context& c) noexcept {
     if (c.servo_open != hal::Status::kOk)
         return outcome(Verdict::kFail, "cannot open: %s", s.error().data());
     const hal::PulseCalibration& cal = s.calibration(hal::Channel::kSteering);
-    const hal::Status a = s.write(hal::Channel::kSteering, hal::PulseUs{cal.max.us + 400});
+    // The self-test (on the bench) swings the steering to its limit; before arming, the car
+    // only proves the neutral pulse reaches the device (outputs neutral until armed).
+    const hal::PulseUs ask = c.pre_arm ? cal.centre : hal::PulseUs{cal.max.us + 400};
+    const hal::PulseUs want = c.pre_arm ? cal.centre : cal.max;
+    const hal::Status a = s.write(hal::Channel::kSteering, ask);
     const hal::PulseUs clamped = s.last_written(hal::Channel::kSteering);
     long long duty_ns = -1;
     if (s.kind() == linux_car::ServoKind::kSysfsPwm) {
@@ -80,14 +84,13 @@ Outcome check_servo(Context& c) noexcept {
     const hal::Status b = s.write(hal::Channel::kSteering, cal.centre);
     const hal::Status t =
         s.write(hal::Channel::kThrottle, s.calibration(hal::Channel::kThrottle).centre);
-    const bool reached =
-        s.kind() != linux_car::ServoKind::kSysfsPwm || duty_ns == 1000LL * cal.max.us;
+    const bool reached = s.kind() != linux_car::ServoKind::kSysfsPwm || duty_ns == 1000LL * want.us;
     const bool ok = a == hal::Status::kOk && b == hal::Status::kOk && t == hal::Status::kOk &&
-                    clamped == cal.max && reached;
+                    clamped == want && reached;
     return outcome(ok ? Verdict::kPass : Verdict::kFail,
                    "%s: %d us asked, %d us written (max %d), device duty %lld ns; neutral again",
-                   s.kind() == linux_car::ServoKind::kSysfsPwm ? "sysfs PWM" : "PCA9685",
-                   cal.max.us + 400, clamped.us, cal.max.us, duty_ns);
+                   s.kind() == linux_car::ServoKind::kSysfsPwm ? "sysfs PWM" : "PCA9685", ask.us,
+                   clamped.us, cal.max.us, duty_ns);
 }
 
 // Echo through the bus from a second socket, the receive filter, and the error state.

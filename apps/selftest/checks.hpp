@@ -24,6 +24,8 @@ struct Context {
     const linux_car::CarConfig& cfg;
     // Opening results (the devices are opened once, before the checks).
     hal::Status camera_open, servo_open, rc_open, can_open;
+    // solar-drive's pre-arm run: the outputs stay neutral (the servo check moves nothing).
+    bool pre_arm = false;
 };
 
 struct Check {
@@ -71,6 +73,7 @@ inline Summary run_checks(Context& c, bool pre_arm_only, std::FILE* out) noexcep
     Summary s;
     for (const Check& k : kChecks) {
         if (pre_arm_only && !k.pre_arm) continue;
+        c.pre_arm = pre_arm_only;
         const Outcome o = k.run(c);
         const char* word = o.verdict == Verdict::kPass   ? "PASS"
                            : o.verdict == Verdict::kFail ? "FAIL"

@@ -24,3 +24,5 @@ solar_add_gtest(NAME test_linux_car
   SOURCES linux_car/test_servos.cpp linux_car/test_rc_config.cpp
   LIBS solar::linux_car
   LABELS unit)
+target_compile_definitions(test_linux_car PRIVATE
+  SOLAR_SHIPPED_CAR_TOML="${PROJECT_SOURCE_DIR}/boards/linux_car/deploy/car.toml")

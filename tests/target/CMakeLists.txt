@@ -11,4 +11,8 @@ if(CMAKE_CROSSCOMPILING AND CMAKE_SYSTEM_PROCESSOR STREQUAL "aarch64" AND
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run-target.sh ${CMAKE_BINARY_DIR}/bin
                    ${CMAKE_BINARY_DIR}/_target)
   set_tests_properties(target.EmulatedCarComputer PROPERTIES LABELS "target" TIMEOUT 180)
+  # The .deb a car builder installs: built by CPack, contents and unit checked.
+  add_test(NAME package.DebianPackage
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check-deb.sh ${CMAKE_BINARY_DIR})
+  set_tests_properties(package.DebianPackage PROPERTIES LABELS "cross" TIMEOUT 120)
 endif()

@@ -192,3 +192,22 @@ TEST(CarConfig, EveryErrorNamesFileLineAndKeyAndChangesNothing) {
 
 }  // namespace
 }  // namespace solar::linux_car::test
+
+namespace solar::linux_car::test {
+namespace {
+// The config the .deb installs lists every key with its default: it must load and change
+// nothing but the camera's path (the udev rule's link).
+TEST(CarConfig, TheShippedConfigLoadsAndHoldsTheDefaults) {
+    CarConfig c = kDefaultCar;
+    ASSERT_EQ(load_car_config(SOLAR_SHIPPED_CAR_TOML, c), "");
+    EXPECT_EQ(c.camera_device.view(), "/dev/solar-camera");
+    EXPECT_EQ(c.camera_width, kDefaultCar.camera_width);
+    EXPECT_EQ(c.servo_rate_hz, kDefaultCar.servo_rate_hz);
+    EXPECT_EQ(c.servo[0].cal.centre, kDefaultCar.servo[0].cal.centre);
+    EXPECT_EQ(c.gamepad.mode_buttons, kDefaultCar.gamepad.mode_buttons);
+    EXPECT_EQ(c.gamepad.steer_invert, kDefaultCar.gamepad.steer_invert);
+    EXPECT_EQ(c.can_interface.view(), kDefaultCar.can_interface.view());
+    EXPECT_EQ(c.watchdog_timeout_s, kDefaultCar.watchdog_timeout_s);
+}
+}  // namespace
+}  // namespace solar::linux_car::test
