@@ -178,7 +178,9 @@ public:
         if (frame_) {
             r.have_frame = true;
             r.frame_sequence = frame_->sequence;
-            last_frame_ns_ = frame_->stamp_ns;
+            // A frame is never newer than now: a driver stamping ahead (vivid stamps about a
+            // frame period ahead) must not postpone the stale-camera failsafe.
+            last_frame_ns_ = std::min(frame_->stamp_ns, t0);
             ++counters_.frames;
         }
 
@@ -277,13 +279,24 @@ public:
         return r;
     }
 
-    // Saves both models now and waits for the medium (at shutdown). True if written.
+    // At shutdown: the outputs neutral first (the car stops before anything waits), then both
+    // models saved, waiting for the medium while the watchdog is kept fed. True if written.
+    bool shutdown(hal::StampNs now_ns) noexcept {
+        out_steer_ = out_throttle_ = 0;
+        write_outputs();
+        return save(now_ns);
+    }
+    // Saves both models now and waits for the medium. True if written.
     bool save(hal::StampNs now_ns) noexcept {
-        while (saving_ && !poll_save()) d_.clock.sleep_until(d_.clock.now_ns() + hal::kNsPerMs);
+        const auto wait = [&] {
+            d_.watchdog.kick();
+            d_.clock.sleep_until(d_.clock.now_ns() + hal::kNsPerMs);
+        };
+        while (saving_ && !poll_save()) wait();
         if (!begin_save(now_ns)) return false;
         while (saving_) {
             if (poll_save()) return true;
-            if (saving_) d_.clock.sleep_until(d_.clock.now_ns() + hal::kNsPerMs);
+            if (saving_) wait();
         }
         return false;
     }

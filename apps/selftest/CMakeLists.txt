@@ -13,7 +13,7 @@ target_link_libraries(solar_golden PUBLIC solar::core PRIVATE solar::warnings)
 add_library(solar_selftest_checks STATIC checks.cpp check_loop.cpp)
 target_include_directories(solar_selftest_checks PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(solar_selftest_checks PUBLIC solar::linux_car solar::drive solar_golden
-                      PRIVATE solar_alloc_counter solar::warnings)
+                      PRIVATE solar::warnings)
 target_compile_definitions(solar_selftest_checks PUBLIC EIGEN_RUNTIME_NO_MALLOC)
 
 if(SOLAR_BOARD STREQUAL "linux_car")

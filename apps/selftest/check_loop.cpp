@@ -1,16 +1,17 @@
 // The control-loop check: the drive loop's 1,000 steps over the fakes allocate nothing after
 // start-up and stay within the loop budget on this CPU.
-#include "alloc_counter.hpp"
 #include "checks.hpp"
 #include "loop_probe.hpp"
 
 namespace solar::selftest {
 
-Outcome check_loop(Context&) noexcept {
+Outcome check_loop(Context& c) noexcept {
+    if (!c.allocation_count)
+        return outcome(Verdict::kFail, "no allocation counter in this program");
     static drive::Brain brain;  // large: static storage, as on the car
     static FakesBoard::Devices dev;
     brain.reset();
-    const LoopProbe p = probe_loop(brain, dev, [] { return test::allocation_count(); });
+    const LoopProbe p = probe_loop(brain, dev, c.allocation_count);
     const double budget_ms = static_cast<double>(drive::SafetyConfig{}.loop_budget_ns) * 1e-6;
     const bool ok =
         p.allocations == 0 && p.lessons > 900 && p.predictions > 900 && p.step_p99_ms <= budget_ms;

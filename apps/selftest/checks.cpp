@@ -52,11 +52,13 @@ Outcome check_camera(Context& c) noexcept {
     }
     const double fps = frames > 1 ? (frames - 1) * 1e9 / static_cast<double>(last - first) : 0;
     const double age_ms = static_cast<double>(now_ns() - last) * 1e-6;
+    // Fresh: the newest stamp within 250 ms of now, either way (some drivers stamp the frame's
+    // end ahead of time; the drive loop never takes a stamp as newer than now).
     const bool ok = frames == kFrames && fps >= 0.8 * c.cfg.camera_fps && constant == 0 &&
-                    backwards == 0 && age_ms < 250;
+                    backwards == 0 && age_ms < 250 && age_ms > -250;
     return outcome(ok ? Verdict::kPass : Verdict::kFail,
                    "%d of %d frames %dx%d at %.1f fps (configured %d), %d constant, %d "
-                   "stamps not increasing, the last %.0f ms old",
+                   "stamps not increasing, the newest stamp %+.0f ms before now",
                    frames, kFrames, cam.width(), cam.height(), fps, c.cfg.camera_fps, constant,
                    backwards, age_ms);
 }
@@ -93,17 +95,26 @@ Outcome check_servo(Context& c) noexcept {
                    clamped.us, cal.max.us, duty_ns);
 }
 
-// Echo through the bus from a second socket, the receive filter, and the error state.
+// Echo through the bus from a second socket (two frames, ids 0x7A1 and 0x7A2, which are not the
+// drive protocol's), the receive filter, and the error state; before arming only the state.
 Outcome check_can(Context& c) noexcept {
     if (c.cfg.can_interface.empty()) return outcome(Verdict::kSkip, "no CAN interface configured");
     if (c.can_open != hal::Status::kOk)
         return outcome(Verdict::kFail, "%s: cannot open (%s)", c.cfg.can_interface.c_str(),
                        status(c.can_open));
+    auto& bus = c.dev.can;
+    if (c.pre_arm) {  // before arming, nothing but the drive's own ids goes on the bus
+        const hal::CanCounters n = bus.counters();
+        const bool ok = bus.state() != hal::BusState::kBusOff;
+        return outcome(ok ? Verdict::kPass : Verdict::kFail,
+                       "%s: open, state %d (3 = bus-off), rx %u bus errors %u overruns %u",
+                       c.cfg.can_interface.c_str(), static_cast<int>(bus.state()), n.rx_frames,
+                       n.bus_errors, n.rx_overrun);
+    }
     linux_car::CanSocket probe(c.cfg.can_interface.view());
     if (probe.open() != hal::Status::kOk)
         return outcome(Verdict::kFail, "a second socket on %s cannot open",
                        c.cfg.can_interface.c_str());
-    auto& bus = c.dev.can;
     hal::CanFrame f, got;
     while (bus.receive(got, 0) == hal::Status::kOk) {
     }

@@ -24,8 +24,11 @@ struct Context {
     const linux_car::CarConfig& cfg;
     // Opening results (the devices are opened once, before the checks).
     hal::Status camera_open, servo_open, rc_open, can_open;
-    // solar-drive's pre-arm run: the outputs stay neutral (the servo check moves nothing).
+    // solar-drive's pre-arm run: the outputs stay neutral (the servo check moves nothing) and
+    // nothing is sent on the bus.
     bool pre_arm = false;
+    // The process's allocation counter (solar-selftest links one; the firmware does not).
+    std::size_t (*allocation_count)() noexcept = nullptr;
 };
 
 struct Check {
@@ -65,6 +68,7 @@ inline constexpr std::array<Check, 8> kChecks{{
 
 struct Summary {
     int passed = 0, failed = 0, skipped = 0;
+    int mandatory_failed = 0;  // these refuse arming (names below)
     std::array<std::string_view, kChecks.size()> failed_names{};
 };
 
@@ -83,8 +87,9 @@ inline Summary run_checks(Context& c, bool pre_arm_only, std::FILE* out) noexcep
         if (o.verdict == Verdict::kPass) ++s.passed;
         if (o.verdict == Verdict::kSkip) ++s.skipped;
         if (o.verdict == Verdict::kFail) {
-            if (k.mandatory) s.failed_names[static_cast<std::size_t>(s.failed)] = k.name;
             ++s.failed;
+            if (k.mandatory)
+                s.failed_names[static_cast<std::size_t>(s.mandatory_failed++)] = k.name;
         }
     }
     std::fflush(out);

@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 #include <cstdio>
 
+#include "alloc_counter.hpp"
 #include "checks.hpp"
 
 namespace {
@@ -27,7 +28,8 @@ int main(int argc, char** argv) {
         dev.servo.open(),
         dev.rc.open(),
         g_cfg.can_interface.empty() ? solar::hal::Status::kOk : dev.can.open()};
+    ctx.allocation_count = []() noexcept { return solar::test::allocation_count(); };
     const auto s = solar::selftest::run_checks(ctx, false, stdout);
     std::printf("%d passed, %d failed, %d skipped\n", s.passed, s.failed, s.skipped);
-    return s.failed == 0 ? 0 : 1;
+    return s.mandatory_failed == 0 ? 0 : 1;
 }

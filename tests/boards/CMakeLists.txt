@@ -1,6 +1,6 @@
 # Board tests: boards/posix everywhere (host and cross), host_sim on the host only.
 solar_add_gtest(NAME test_posix
-  SOURCES posix/test_storage_file.cpp
+  SOURCES posix/test_storage_file.cpp posix/test_watchdog_notify.cpp
   LIBS solar::posix
   LABELS unit)
 

@@ -83,7 +83,10 @@ pad key 307 1; pad key 307 0
 pad axis 1 -6000
 for i in 1 2 3 4; do pad axis 0 -20000; pad sleep 700; pad axis 0 20000; pad sleep 700; done
 pad axis 0 0; pad axis 1 0; pad sleep 500
-sleep 7
+# The steering servo's duty follows the stick while teaching (sampled through the fake sysfs).
+duties=""
+for i in 1 2 3 4 5 6 7 8 9 10 11 12; do duties="$duties $(cat /tmp/pwm/pwmchip0/pwm0/duty_cycle)"; sleep 0.5; done
+sleep 1
 # The host over CAN: auto-steer as the auto flavour and the left branch (commands need two
 # counter steps to be trusted), then the switch to auto (Y): the car steers itself.
 for n in 1 2 3; do cansend vcan0 "$(solar-target-can pack-command 0 2 1 1.0 $n)"; sleep 0.05; done
@@ -93,20 +96,29 @@ sleep 1.5
 # A CAN disarm: the car stops and holds until the switch goes low.
 cansend vcan0 "$(solar-target-can pack-command 2 0 1 1.0 4)"
 sleep 1
-# The switch low, then teach again, then the camera is unplugged (the vivid device unbound).
+# Error frames as a controller reports them (CAN_ERR_FLAG ids): error-passive, bus-off, then
+# restarted (vcan has no controller of its own, so they are sent into the bus).
+cansend vcan0 20000004#0010000000000000; sleep 0.3
+cansend vcan0 20000040#0000000000000000; sleep 0.3
+cansend vcan0 20000100#0000000000000000; sleep 0.3
+# The switch low, then teach again, then the camera is unplugged (the vivid device unbound),
+# and plugged in again (bound): the camera reopens; the car stays in failsafe until the switch.
 pad key 304 1; pad key 304 0; pad sleep 300; pad key 307 1; pad key 307 0
 sleep 1.5
 echo vivid.0 > /sys/bus/platform/drivers/vivid/unbind
 sleep 1
+echo vivid.0 > /sys/bus/platform/drivers/vivid/bind
+sleep 2
 kill -TERM $drive
 wait $drive
 drive_rc=$?
 kill $dump
-exec 3>&-
 sed 's/^/SOLAR-TARGET: drive| /' /tmp/drive.log
 
 grep -q "may arm" /tmp/drive.log; check drive-armable $? "$(grep 'solar-drive: model' /tmp/drive.log)"
 grep -q "mode teach" /tmp/drive.log; check gamepad-teach $? "$(grep -o '[0-9]* lessons' /tmp/drive.log | tail -1) from the gamepad"
+distinct=$(echo $duties | tr ' ' '\n' | sort -u | wc -l)
+[ "$distinct" -ge 3 ]; check servo-follows-stick $? "steering duty_cycle samples:$duties"
 lessons=$(grep -o '[0-9]* lessons' /tmp/drive.log | tail -1 | cut -d' ' -f1)
 [ "${lessons:-0}" -gt 50 ]; check lessons $? "${lessons:-0} lessons (more than 50)"
 grep -q "route prior 1" /tmp/drive.log; check can-route $? "the left route prior from cansend"
@@ -115,9 +127,44 @@ sed -n '/mode auto_steer/,$p' /tmp/drive.log | grep -q "mode disarmed"; check ca
 line=$(grep "failsafe cause 1" /tmp/drive.log | tail -1)
 ms=$(echo "$line" | sed -n 's/.* \([0-9]*\) ms after the last frame/\1/p')
 [ -n "$ms" ] && [ "$ms" -le 100 ]; check camera-loss-failsafe $? "${line:-no failsafe} (at most 100 ms)"
+grep -q "camera reopened" /tmp/drive.log; check camera-reopen $? "$(grep 'camera reopened' /tmp/drive.log)"
+sed -n '/camera reopened/,$p' /tmp/drive.log | grep -q "mode teach\|mode auto" && r=1 || r=0
+check failsafe-holds $r "no mode but failsafe after the camera came back (the switch was not moved)"
+grep -q "CAN bus error-passive" /tmp/drive.log && grep -q "CAN bus bus-off" /tmp/drive.log &&
+  sed -n '/CAN bus bus-off/,$p' /tmp/drive.log | grep -q "CAN bus error-active"
+check can-error-states $? "$(grep 'CAN bus' /tmp/drive.log | tr '\n' ' ')"
 decoded=$(solar-target-can decode /tmp/candump.log)
-echo "$decoded" | grep -q "modes.* 1" && echo "$decoded" | grep -q "highest failsafe cause 1"
+echo "$decoded" | grep -q "(counter gaps 0)" && echo "$decoded" | grep -q "modes 0 1 2 5$" &&
+  echo "$decoded" | grep -q "highest failsafe cause 1"
 check candump-telemetry $? "$decoded"
 [ "$drive_rc" = 0 ]; check drive-exit $? "exit $drive_rc"
+# A failed pre-arm check: the servo's PWM chip is missing. solar-drive runs but never arms,
+# whatever the gamepad does, and says which check failed.
+sed 's|sysfs_root = "/tmp/pwm"|sysfs_root = "/tmp/no-pwm"|' /etc/solar/car.toml > /tmp/bad.toml
+pad key 304 1; pad key 304 0; pad sleep 200   # the switch low: only the servo check fails
+solar-drive --config /tmp/bad.toml --steps 150 > /tmp/refused.log 2>&1 &
+refused=$!
+sleep 4
+pad key 307 1; pad key 307 0; pad axis 1 -8000; pad sleep 1500; pad axis 1 0
+wait $refused
+refused_rc=$?
+sed 's/^/SOLAR-TARGET: refused| /' /tmp/refused.log
+[ "$refused_rc" = 3 ] && grep -q "refused: pre-arm check failed: servo" /tmp/refused.log &&
+  ! grep -q "mode teach" /tmp/refused.log
+check prearm-refusal $? "exit $refused_rc, $(grep 'refused:' /tmp/refused.log)"
+
+# The gamepad goes away mid-drive (the uinput device destroyed): a lost RC, failsafe (cause 2).
+solar-drive --config /etc/solar/car.toml > /tmp/unplug.log 2>&1 &
+drive=$!
+for i in $(seq 1 100); do grep -q "may arm\|REFUSES" /tmp/unplug.log 2>/dev/null && break; sleep 0.2; done
+pad key 307 1; pad key 307 0; pad axis 1 -6000; pad sleep 1000
+sleep 1.5
+exec 3>&-   # the script ends: the virtual gamepad is destroyed
+sleep 1
+kill -TERM $drive
+wait $drive
+sed 's/^/SOLAR-TARGET: unplug| /' /tmp/unplug.log
+sed -n '/mode teach/,$p' /tmp/unplug.log | grep -q "failsafe cause 2"
+check gamepad-unplugged $? "$(grep 'failsafe' /tmp/unplug.log | head -1)"
 if [ $fail = 0 ]; then say "RESULT PASS"; else say "RESULT FAIL"; fi
 poweroff -f

@@ -1,6 +1,7 @@
 // solar-drive on the car computer: loads /etc/solar/car.toml, opens the devices, runs the
-// self-test's pre-arm checks (a failed one refuses arming, and says which), then drives until
-// SIGTERM/SIGINT, printing mode changes and failsafes; tells systemd when it is ready.
+// self-test's pre-arm checks (a failed one refuses arming, says which and exits 3 so that
+// systemd restarts it and checks again), then drives until SIGTERM/SIGINT, printing mode
+// changes and failsafes; tells systemd when it is ready; at the end neutral, then the save.
 #include <CLI/CLI.hpp>
 #include <csignal>
 #include <cstdio>
@@ -22,12 +23,32 @@ lc::CarConfig g_cfg = lc::kDefaultCar;
 drive::Brain g_brain;  // the learner: static storage
 std::array<char, 256> g_refusal{};
 
+const char* bus_state_name(solar::hal::BusState s) {
+    switch (s) {
+        case solar::hal::BusState::kActive:
+            return "error-active";
+        case solar::hal::BusState::kWarning:
+            return "warning";
+        case solar::hal::BusState::kPassive:
+            return "error-passive";
+        case solar::hal::BusState::kBusOff:
+            return "bus-off";
+    }
+    return "unknown";
+}
+
 drive::Settings settings_for(const lc::CarConfig& c) {
     drive::Settings s;
     s.safety = drive::SafetyConfig::for_frame_period(kNsPerS / c.camera_fps);
     s.roi_top_row = c.roi_top_row;
     s.steer_limit_rad = c.steer_limit_rad;
     s.max_speed_mps = c.max_speed_mps;
+    s.safety.heartbeat_required = c.heartbeat_required;
+    s.safety.heartbeat_timeout_ns = c.heartbeat_timeout_ms * solar::hal::kNsPerMs;
+    if (c.rc_kind == lc::RcKind::kCanBridge) {  // a gamepad's pulses are 1000..2000 by design
+        s.rc_steer = c.rc_steer;
+        s.rc_throttle = c.rc_throttle;
+    }
     return s;
 }
 }  // namespace
@@ -57,9 +78,11 @@ int main(int argc, char** argv) {
     std::printf("solar-drive: pre-arm checks\n");
     const auto checks = solar::selftest::run_checks(ctx, true, stdout);
     static drive::DriveLoop<lc::LinuxCarBoard> loop(dev, g_brain, settings_for(g_cfg));
-    if (checks.failed > 0) {
+    if (checks.mandatory_failed > 0) {
+        // Refused: the car never arms in this run. It exits (3) so that systemd, which restarts
+        // it, runs the checks again: a gamepad paired or a camera plugged in later is found.
         std::size_t n = 0;
-        for (int i = 0; i < checks.failed; ++i) {
+        for (int i = 0; i < checks.mandatory_failed; ++i) {
             const auto name = checks.failed_names[static_cast<std::size_t>(i)];
             n += static_cast<std::size_t>(std::snprintf(
                 g_refusal.data() + n, g_refusal.size() - n, "%s%.*s",
@@ -67,6 +90,10 @@ int main(int argc, char** argv) {
             if (n >= g_refusal.size()) break;
         }
         loop.refuse(g_refusal.data());
+        (void)loop.boot();  // neutral outputs
+        std::printf("solar-drive: REFUSES TO ARM\nsolar-drive: refused: %s\n", g_refusal.data());
+        std::fflush(stdout);
+        return 3;
     }
     // The watchdog's countdown starts now that the loop is about to kick it every step.
     if (!g_cfg.watchdog_device.empty() && dev.watchdog.open() != solar::hal::Status::kOk)
@@ -85,6 +112,8 @@ int main(int argc, char** argv) {
     drive::Mode mode = drive::Mode::kDisarmed;
     drive::FailsafeCause cause = drive::FailsafeCause::kNone;
     drive::can::RoutePrior route = drive::can::RoutePrior::kNone;
+    std::uint32_t camera_reopens = dev.camera.reopens();
+    solar::hal::BusState bus_state = dev.can.state();
     solar::hal::StampNs last_frame_ns = dev.clock.now_ns();
     for (long long step = 0; !g_stop && (max_steps == 0 || step < max_steps); ++step) {
         const drive::StepRecord r = loop.step();
@@ -105,11 +134,23 @@ int main(int argc, char** argv) {
             std::fflush(stdout);
             route = r.route;
         }
+        if (dev.camera.reopens() != camera_reopens) {
+            camera_reopens = dev.camera.reopens();
+            std::printf("solar-drive: %.3f s camera reopened (%dx%d)\n", t_s, dev.camera.width(),
+                        dev.camera.height());
+            std::fflush(stdout);
+        }
+        if (dev.can.state() != bus_state) {
+            bus_state = dev.can.state();
+            std::printf("solar-drive: %.3f s CAN bus %s (bus errors %u)\n", t_s,
+                        bus_state_name(bus_state), dev.can.counters().bus_errors);
+            std::fflush(stdout);
+        }
         if (r.have_frame) last_frame_ns = loop.frame()->stamp_ns;
     }
     dev.watchdog.systemd().send("STOPPING=1");
     const auto& n = loop.counters();
-    const bool saved = loop.save(dev.clock.now_ns());
+    const bool saved = loop.shutdown(dev.clock.now_ns());  // neutral, then the save
     std::printf(
         "solar-drive: stopped: %llu steps, %llu frames, %llu lessons, %llu saves; final save %s\n",
         static_cast<unsigned long long>(n.steps), static_cast<unsigned long long>(n.frames),

@@ -78,9 +78,12 @@ bool CanSocket::reopen_if_due() noexcept {
 hal::Status CanSocket::apply_filters() noexcept {
     if (fd_ < 0) return hal::Status::kOk;  // applied when it opens
     std::array<can_filter, kMaxFilters> k{};
+    // hal::CanFilter is for standard (11-bit) data frames: the kernel is told to match the
+    // frame-format and remote-request flags too, so an extended id with the same low bits or a
+    // remote request does not pass.
     for (std::size_t i = 0; i < n_filters_; ++i) {
-        k[i].can_id = filters_[i].id;
-        k[i].can_mask = filters_[i].mask;
+        k[i].can_id = filters_[i].id & CAN_SFF_MASK;
+        k[i].can_mask = (filters_[i].mask & CAN_SFF_MASK) | CAN_EFF_FLAG | CAN_RTR_FLAG;
     }
     if (n_filters_ == 0) k[0] = can_filter{0, 0};  // every frame
     const std::size_t n = n_filters_ == 0 ? 1 : n_filters_;
@@ -112,7 +115,9 @@ hal::Status CanSocket::send(const hal::CanFrame& f) noexcept {
     }
     if (whitelist_set_) {
         bool listed = false;
-        for (std::size_t i = 0; i < n_tx_ids_; ++i) listed = listed || tx_ids_[i] == f.id;
+        // The whitelist holds standard ids: an extended frame is never on it.
+        for (std::size_t i = 0; i < n_tx_ids_; ++i)
+            listed = listed || (!f.extended && tx_ids_[i] == f.id);
         if (!listed) {
             ++counters_.tx_errors;
             return hal::Status::kRejected;

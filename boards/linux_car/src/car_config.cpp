@@ -6,6 +6,7 @@
 #define TOML_EXCEPTIONS 1
 #include <toml.h>
 
+#include <algorithm>
 #include <fstream>
 #include <functional>
 #include <map>
@@ -34,9 +35,18 @@ public:
             else if (k == "rc")
                 rc(*t);
             else if (k == "can")
-                keys(*t, "can", {{"interface", [&](const toml::node& n, const std::string& q) {
-                                      cfg_.can_interface = text<16>(n, q);
-                                  }}});
+                keys(*t, "can",
+                     {{"interface",
+                       [&](const toml::node& n, const std::string& q) {
+                           cfg_.can_interface = text<16>(n, q);
+                       }},
+                      {"heartbeat_required",
+                       [&](const toml::node& n, const std::string& q) {
+                           cfg_.heartbeat_required = boolean(n, q);
+                       }},
+                      {"heartbeat_timeout_ms", [&](const toml::node& n, const std::string& q) {
+                           cfg_.heartbeat_timeout_ms = static_cast<int>(integer(n, q, 20, 250));
+                       }}});
             else if (k == "storage")
                 keys(*t, "storage", {{"folder", [&](const toml::node& n, const std::string& q) {
                                           cfg_.storage_folder = text<128>(n, q);
@@ -126,6 +136,44 @@ private:
         fail(n, q, "'" + *v + "' is none of " + list);
     }
 
+    // [min, centre, max] in microseconds, min < centre < max.
+    hal::PulseCalibration pulses(const toml::node& n, const std::string& q) {
+        const toml::array* a = n.as_array();
+        if (!a || a->size() != 3) fail(n, q, "expected [min_us, centre_us, max_us]");
+        hal::PulseCalibration c;
+        c.min.us = static_cast<std::int32_t>(integer(*a->get(0), q, 500, 2500));
+        c.centre.us = static_cast<std::int32_t>(integer(*a->get(1), q, 500, 2500));
+        c.max.us = static_cast<std::int32_t>(integer(*a->get(2), q, 500, 2500));
+        if (!c.valid()) fail(n, q, "needs min < centre < max");
+        return c;
+    }
+
+public:
+    // Rules across keys, checked once the whole file is read (reported at the later key).
+    void across() {
+        const ServoChannelConfig &a = cfg_.servo[0], &b = cfg_.servo[1];
+        const bool same = cfg_.servo_kind == ServoKind::kSysfsPwm
+                              ? a.pwm.chip == b.pwm.chip && a.pwm.channel == b.pwm.channel
+                              : a.pca_channel == b.pca_channel;
+        if (same)
+            fail_at(std::max(steer_line_, throttle_line_),
+                    throttle_line_ >= steer_line_ ? "servo.throttle" : "servo.steer",
+                    throttle_line_ >= steer_line_ ? "the same output as servo.steer"
+                                                  : "the same output as servo.throttle");
+        if (cfg_.roi_top_row + 16 > cfg_.camera_height)
+            fail_at(roi_line_, "camera.roi_top_row",
+                    "leaves fewer than 16 image rows below it (camera.height " +
+                        std::to_string(cfg_.camera_height) + ")");
+    }
+
+private:
+    [[noreturn]] void fail_at(long line, const std::string& key, const std::string& what) {
+        std::ostringstream s;
+        s << name_ << ":" << line << ": " << key << ": " << what;
+        throw ConfigError{s.str()};
+    }
+    long steer_line_ = 0, throttle_line_ = 0, roi_line_ = 0;
+
     void camera(const toml::table& t) {
         keys(t, "camera",
              {{"device", [&](const toml::node& n,
@@ -145,6 +193,7 @@ private:
               {"roi_top_row",
                [&](const toml::node& n, const std::string& q) {
                    cfg_.roi_top_row = static_cast<int>(integer(n, q, 0, 4000));
+                   roi_line_ = n.source().begin.line;
                }},
               {"format", [&](const toml::node& n, const std::string& q) {
                    const std::string f = choice(n, q, {"yuyv", "grey", "rgb24"});
@@ -208,10 +257,14 @@ private:
                [&](const toml::node& n, const std::string& q) {
                    cfg_.pca9685_oscillator_hz = real(n, q, 20e6, 30e6);
                }},
-              {"steer", [&](const toml::node& n,
-                            const std::string& q) { servo_channel(n, q, cfg_.servo[0]); }},
+              {"steer",
+               [&](const toml::node& n, const std::string& q) {
+                   servo_channel(n, q, cfg_.servo[0]);
+                   steer_line_ = n.source().begin.line;
+               }},
               {"throttle", [&](const toml::node& n, const std::string& q) {
                    servo_channel(n, q, cfg_.servo[1]);
+                   throttle_line_ = n.source().begin.line;
                }}});
     }
     void rc(const toml::table& t) {
@@ -252,6 +305,10 @@ private:
                    cfg_.rc_mode_channel = g.mode_channel =
                        static_cast<std::size_t>(integer(n, q, 2, 7));
                }},
+              {"steer_us",
+               [&](const toml::node& n, const std::string& q) { cfg_.rc_steer = pulses(n, q); }},
+              {"throttle_us",
+               [&](const toml::node& n, const std::string& q) { cfg_.rc_throttle = pulses(n, q); }},
               {"mode_buttons", [&](const toml::node& n, const std::string& q) {
                    const toml::array* a = n.as_array();
                    if (!a || a->size() != 3)
@@ -271,7 +328,9 @@ std::string parse_car_config(std::string_view text, const std::string& name, Car
     CarConfig out = cfg;  // nothing changes unless all of it is good
     try {
         const toml::table root = toml::parse(text, name);
-        Reader(name, out).section(root);
+        Reader r(name, out);
+        r.section(root);
+        r.across();
     } catch (const toml::parse_error& e) {
         std::ostringstream s;
         s << name << ":" << e.source().begin.line << ": " << e.description();

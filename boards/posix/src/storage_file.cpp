@@ -46,10 +46,11 @@ void StorageFile::run() noexcept {
             const std::span<const std::byte> blob = pending_blob_;
             pending_ = false;
             lock.unlock();
-            const hal::Status st = write(name, blob);
+            const hal::Status st = replace(name, blob);
             lock.lock();
             last_write_ = st;
             busy_ = false;
+            cv_.notify_all();  // a write() waiting for its turn
             continue;
         }
         if (stop_) return;
@@ -60,7 +61,7 @@ hal::Status StorageFile::begin_write(std::string_view name,
                                      std::span<const std::byte> blob) noexcept {
     if (!hal::valid_storage_name(name)) return hal::Status::kInvalidArgument;
     if (!worker_.joinable()) {
-        last_write_ = write(name, blob);
+        last_write_ = replace(name, blob);
         return hal::Status::kOk;
     }
     {
@@ -71,7 +72,7 @@ hal::Status StorageFile::begin_write(std::string_view name,
         pending_blob_ = blob;
         pending_ = busy_ = true;
     }
-    cv_.notify_one();
+    cv_.notify_all();  // the writer thread (a write() waiting for its turn re-checks and waits on)
     return hal::Status::kOk;
 }
 
@@ -89,6 +90,24 @@ bool StorageFile::path(std::string_view name, const char* suffix, Path& buf) con
 }
 
 hal::Status StorageFile::write(std::string_view name, std::span<const std::byte> blob) noexcept {
+    if (!worker_.joinable()) return replace(name, blob);
+    // One write at a time: a background write in flight finishes first (they would share the
+    // temporary), and none starts meanwhile.
+    {
+        std::unique_lock<std::mutex> lock(m_);
+        cv_.wait(lock, [this] { return !busy_; });
+        busy_ = true;
+    }
+    const hal::Status st = replace(name, blob);
+    {
+        const std::lock_guard<std::mutex> lock(m_);
+        busy_ = false;
+    }
+    cv_.notify_all();
+    return st;
+}
+
+hal::Status StorageFile::replace(std::string_view name, std::span<const std::byte> blob) noexcept {
     Path tmp{}, final_path{};
     if (!path(name, ".tmp", tmp) || !path(name, "", final_path))
         return hal::Status::kInvalidArgument;

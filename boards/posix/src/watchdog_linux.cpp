@@ -88,12 +88,13 @@ hal::Status WatchdogLinux::open() noexcept {
 }
 
 void WatchdogLinux::kick() noexcept {
-    if (fd_ >= 0) {
-        int dummy = 0;
-        if (::ioctl(fd_, WDIOC_KEEPALIVE, &dummy) != 0) (void)::write(fd_, "k", 1);
-    }
     sd_.ping(monotonic_ns());
-    ++kicks_;
+    if (fd_ < 0) return;
+    int dummy = 0;
+    if (::ioctl(fd_, WDIOC_KEEPALIVE, &dummy) == 0 || ::write(fd_, "k", 1) == 1)
+        ++kicks_;  // only kicks the device took
+    else
+        ++failed_kicks_;
 }
 
 }  // namespace solar::posix

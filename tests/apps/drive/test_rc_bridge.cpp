@@ -5,6 +5,8 @@
 
 #include <memory>
 #include <optional>
+#include <span>
+#include <string_view>
 
 #include "drive/drive_loop.hpp"
 #include "solar/hal/fakes/can_loopback.hpp"
@@ -12,7 +14,6 @@
 #include "solar/hal/fakes/fake_clock.hpp"
 #include "solar/hal/fakes/fake_servo.hpp"
 #include "solar/hal/fakes/fake_watchdog.hpp"
-#include "solar/hal/fakes/memory_storage.hpp"
 #include "solar/linux_car/rc_gamepad.hpp"
 
 namespace solar::drive::test {
@@ -28,13 +29,37 @@ struct UnpluggableCamera : hal::FakeCamera<160, 120> {
     }
 };
 
+// Storage that notes whether both servos were neutral when a save began (and has no files).
+struct WitnessStorage {
+    const hal::FakeServo* servo = nullptr;
+    std::optional<bool> neutral_at_save;
+    hal::Status write(std::string_view, std::span<const std::byte>) noexcept {
+        return hal::Status::kOk;
+    }
+    hal::Status begin_write(std::string_view, std::span<const std::byte>) noexcept {
+        neutral_at_save = servo->last(hal::Channel::kSteering) ==
+                              servo->calibration(hal::Channel::kSteering).centre &&
+                          servo->last(hal::Channel::kThrottle) ==
+                              servo->calibration(hal::Channel::kThrottle).centre;
+        return hal::Status::kOk;
+    }
+    hal::Status poll_write() noexcept { return hal::Status::kOk; }
+    hal::Status read(std::string_view, std::span<std::byte>, std::size_t&) noexcept {
+        return hal::Status::kNotFound;
+    }
+    hal::Status remove(std::string_view) noexcept { return hal::Status::kNotFound; }
+    hal::Status rename(std::string_view, std::string_view) noexcept {
+        return hal::Status::kNotFound;
+    }
+};
+
 struct BridgeBoard {
     using Camera = UnpluggableCamera;
     using Servo = hal::FakeServo;
     using Rc = linux_car::RcCanBridge;
     using Can = hal::CanLoopback<64>;
     using Clock = hal::FakeClock;
-    using Storage = hal::MemoryStorage<2, 16>;
+    using Storage = WitnessStorage;
     using Watchdog = hal::FakeWatchdog<hal::FakeClock>;
     struct Devices {
         Camera camera;
@@ -42,7 +67,7 @@ struct BridgeBoard {
         Rc rc{2};
         Can can;
         Clock clock{hal::kNsPerS};
-        Storage storage;
+        Storage storage{&servo, std::nullopt};
         Watchdog watchdog{clock, 200 * hal::kNsPerMs};
     };
 };
@@ -113,6 +138,19 @@ TEST(RcCanBridge, ASilentBridgeOrOneWithoutSignalIsALostRc) {
         // once.
         EXPECT_LE(steps, silent ? 4 : 1);
     }
+}
+
+// Stopping the program (SIGTERM on the car): the car stops first, then the model is saved.
+TEST(Shutdown, TheOutputsAreNeutralBeforeTheSaveBegins) {
+    Rig r;
+    for (int i = 0; i < 5; ++i) r.step(1000, 1500);
+    StepRecord last;
+    for (int i = 0; i < 20; ++i) last = r.step(1500, 1900);  // teaching, steering hard left
+    ASSERT_GT(last.out_steer, 0.5f);
+    ASSERT_GT(last.out_throttle, 0.1f);
+    EXPECT_TRUE(r.loop->shutdown(r.dev.clock.now_ns()));
+    ASSERT_TRUE(r.dev.storage.neutral_at_save.has_value());
+    EXPECT_TRUE(*r.dev.storage.neutral_at_save);
 }
 
 TEST(CameraGone, ACameraThatReportsItsFailureIsStaleAtOnceNotAfterTheTimeout) {

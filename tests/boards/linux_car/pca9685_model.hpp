@@ -16,6 +16,16 @@ class Pca9685Model {
 public:
     static constexpr double kOscHz = 25e6;
     Pca9685Model() { reg_[0x00] = 0x11, reg_[0x01] = 0x04, reg_[0xFE] = 0x1E; }  // power-on
+    // A chip that stayed powered while the program died: asleep, with a previous run's pulse
+    // still in output `ch`'s registers (RESTART resumes it).
+    void leave_pulse(int ch, int off_counts) noexcept {
+        const std::size_t b = 0x06 + 4 * static_cast<std::size_t>(ch);
+        reg_[b] = reg_[b + 1] = 0;
+        reg_[b + 2] = static_cast<std::uint8_t>(off_counts & 0xFF);
+        reg_[b + 3] = static_cast<std::uint8_t>((off_counts >> 8) & 0x0F);
+        reg_[0xFE] = 121;                                           // 50 Hz
+        reg_[0x00] = static_cast<std::uint8_t>(reg_[0x00] | 0x80);  // RESTART pending
+    }
 
     hal::Status write(std::span<const std::uint8_t> bytes) noexcept {
         ++transactions;
@@ -55,6 +65,7 @@ public:
     int prescale_writes_ignored = 0;     // written while awake: the chip blocks them
     int restarts_before_oscillator = 0;  // RESTART sooner than 500 us after waking
     int restarts = 0;
+    std::array<double, 16> pulse_at_restart_us{};  // what each output drove as it ran again
     bool fail_writes = false;
 
 private:
@@ -79,6 +90,10 @@ private:
                 if (Clock::now() - woke_ < std::chrono::microseconds(500))
                     ++restarts_before_oscillator;
                 v = static_cast<std::uint8_t>(v & ~0x80);  // RESTART clears itself
+                reg_[r] = v;
+                for (int ch = 0; ch < 16; ++ch)
+                    pulse_at_restart_us[static_cast<std::size_t>(ch)] = pulse_us(ch);
+                return;
             }
             reg_[r] = v;
             return;

@@ -132,7 +132,7 @@ kind = "pca9685"
 i2c_bus = 1
 i2c_address = 0x40
 rate_hz = 60
-steer = { channel = 1, min_us = 1100, centre_us = 1450, max_us = 1800, reverse = true }
+steer = { channel = 2, min_us = 1100, centre_us = 1450, max_us = 1800, reverse = true }
 
 [rc]
 kind = "gamepad"
@@ -149,7 +149,7 @@ interface = "vcan0"
     EXPECT_EQ(c.camera_format, hal::PixelFormat::kLuma8);
     EXPECT_EQ(c.servo_kind, ServoKind::kPca9685);
     EXPECT_EQ(c.servo_rate_hz, 60);
-    EXPECT_EQ(c.servo[0].pca_channel, 1);
+    EXPECT_EQ(c.servo[0].pca_channel, 2);
     EXPECT_EQ(c.servo[0].cal.centre.us, 1450);
     EXPECT_TRUE(c.servo[0].cal.reverse);
     EXPECT_EQ(c.servo[1].cal.centre.us, 1500);  // not mentioned: the default
@@ -178,6 +178,13 @@ TEST(CarConfig, EveryErrorNamesFileLineAndKeyAndChangesNothing) {
          "car.toml:2: can.interface: longer than 15"},
         {"[camera]\nwidth = 160\nwidth = 320\n", "car.toml:3: "},  // TOML: a key twice
         {"[camera\n", "car.toml:1: "},
+        {"[servo]\nsteer = { channel = 1 }\nthrottle = { channel = 1 }\n",
+         "car.toml:3: servo.throttle: the same output as servo.steer"},
+        {"[camera]\nheight = 120\nroi_top_row = 110\n",
+         "car.toml:3: camera.roi_top_row: leaves fewer than 16 image rows"},
+        {"[rc]\nsteer_us = [1500, 1000, 2000]\n", "car.toml:2: rc.steer_us: needs min < centre"},
+        {"[can]\nheartbeat_timeout_ms = 500\n",
+         "car.toml:2: can.heartbeat_timeout_ms: must be in 20..250"},
     };
     for (const auto& k : cases) {
         CarConfig c = kDefaultCar;

@@ -142,6 +142,20 @@ TEST(ServoPca9685, SetsThePrescaleAsleepThenRestartsAndDrivesCalibratedPulses) {
     }
 }
 
+// A previous run died driving full throttle; the chip kept power. Opening must not let that
+// pulse resume for a moment: the outputs are neutral the instant the chip runs again.
+TEST(ServoPca9685, APulseLeftByAPreviousRunNeverResumes) {
+    Pca9685Model chip;
+    chip.leave_pulse(3, 410);  // ~2000 us at 50 Hz on the throttle's output
+    chip.leave_pulse(0, 400);
+    ServoPca9685<Pca9685Model> s(chip, {0, 3}, kCal, 50);
+    ASSERT_EQ(s.open(), hal::Status::kOk);
+    ASSERT_EQ(chip.restarts, 1);
+    const double count_us = 1e6 / (4096.0 * chip.rate_hz());
+    EXPECT_NEAR(chip.pulse_at_restart_us[3], 1500, count_us);
+    EXPECT_NEAR(chip.pulse_at_restart_us[0], 1480, count_us);
+}
+
 TEST(ServoPca9685, TheDatasheetPrescalesAndBadSettingsAreRefused) {
     EXPECT_EQ(pca9685::prescale_for(50), 121);  // datasheet: round(25 MHz / (4096 x 50)) - 1
     EXPECT_EQ(pca9685::prescale_for(200), 30);
@@ -149,6 +163,8 @@ TEST(ServoPca9685, TheDatasheetPrescalesAndBadSettingsAreRefused) {
     Pca9685Model chip;
     ServoPca9685<Pca9685Model> bad_channel(chip, {0, 16}, kCal, 50);
     EXPECT_EQ(bad_channel.open(), hal::Status::kInvalidArgument);
+    ServoPca9685<Pca9685Model> same_channel(chip, {2, 2}, kCal, 50);
+    EXPECT_EQ(same_channel.open(), hal::Status::kInvalidArgument);
     ServoPca9685<Pca9685Model> unopened(chip, {0, 1}, kCal, 50);
     EXPECT_EQ(unopened.write(hal::Channel::kSteering, hal::PulseUs{1500}), hal::Status::kIoError);
     chip.fail_writes = true;

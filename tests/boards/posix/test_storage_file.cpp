@@ -93,6 +93,22 @@ TEST(StorageFile, BeginWriteLeavesTheWriteToTheWriterThread) {
     EXPECT_FALSE(std::filesystem::exists(dir.path / "n"));
 }
 
+// A plain write while a background one is in flight waits its turn (they would share the
+// temporary): the second one is what stays, whole, and both report success.
+TEST(StorageFile, AWriteDuringABackgroundWriteWaitsItsTurn) {
+    TempDir dir;
+    StorageFile s(dir.path.string());
+    const std::vector<std::byte> big = blob(32u << 20, 3);
+    ASSERT_EQ(s.begin_write("m", big), hal::Status::kOk);
+    ASSERT_EQ(s.write("m", blob(1000, 4)), hal::Status::kOk);
+    EXPECT_EQ(s.poll_write(), hal::Status::kOk);  // the background one finished first
+    std::vector<std::byte> out(big.size());
+    std::size_t size = 0;
+    ASSERT_EQ(s.read("m", out, size), hal::Status::kOk);
+    EXPECT_TRUE(holds(out, size, 1000, std::byte{4}));
+    EXPECT_FALSE(std::filesystem::exists(dir.path / "m.tmp"));
+}
+
 // Shutting down with a save in flight finishes it (the program's last save is not lost).
 TEST(StorageFile, DestroyingItFinishesTheWriteInFlight) {
     TempDir dir;

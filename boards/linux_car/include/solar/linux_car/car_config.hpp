@@ -58,8 +58,13 @@ struct CarConfig {
     Text<128> gamepad_device{"/dev/input/event0"};
     GamepadMapping gamepad{};
     std::size_t rc_mode_channel = 2;
-    // CAN ("" = the car has no bus: a CAN loopback stands in, so nothing arrives)
+    // The transmitter's sticks as an RC bridge reports them (a gamepad's are always 1000..2000).
+    hal::PulseCalibration rc_steer{}, rc_throttle{};
+    // CAN ("" = the car has no bus: the socket never opens, nothing arrives, and its telemetry
+    // sends are counted as failed). The host's heartbeat: always required, and how far apart.
     Text<16> can_interface{"can0"};
+    bool heartbeat_required = false;
+    int heartbeat_timeout_ms = 250;
     // storage and watchdog ("" = no hardware watchdog)
     Text<128> storage_folder{"/var/lib/solar"};
     Text<128> watchdog_device{"/dev/watchdog"};

@@ -71,31 +71,37 @@ public:
     ServoPca9685(const ServoPca9685&) = delete;
     ServoPca9685& operator=(const ServoPca9685&) = delete;
 
-    // Sleep, prescale, wake, 500 us for the oscillator, restart with auto-increment; then
-    // neutral on both channels.
+    // Sleep, prescale, neutral counts on both channels (still asleep: RESTART would otherwise
+    // resume whatever pulse a previous run left in the LED registers), wake, 500 us for the
+    // oscillator, restart with auto-increment.
     hal::Status open() noexcept {
         using namespace pca9685;
         if (rate_hz_ < 24 || rate_hz_ > 1526) return hal::Status::kInvalidArgument;
         for (const int c : ch_)
             if (c < 0 || c > 15) return hal::Status::kInvalidArgument;
+        if (ch_[0] == ch_[1]) return hal::Status::kInvalidArgument;
         std::array<std::uint8_t, 1> mode1{};
         if (dev_.read(kMode1, mode1) != hal::Status::kOk) return hal::Status::kIoError;
         const auto old = static_cast<std::uint8_t>(mode1[0] & ~kRestart);
-        const auto asleep = static_cast<std::uint8_t>((old & ~kAllCall) | kSleep);
-        const auto awake = static_cast<std::uint8_t>((asleep & ~kSleep) | kAutoIncrement);
+        const auto asleep = static_cast<std::uint8_t>((old & ~kAllCall) | kSleep | kAutoIncrement);
+        const auto awake = static_cast<std::uint8_t>(asleep & ~kSleep);
         const auto pre = static_cast<std::uint8_t>(prescale_for(rate_hz_, osc_hz_));
-        if (put({kMode1, asleep}) != hal::Status::kOk ||
-            put({kPreScale, pre}) != hal::Status::kOk ||
-            put({kMode2, kOutDrv}) != hal::Status::kOk || put({kMode1, awake}) != hal::Status::kOk)
-            return hal::Status::kIoError;
-        wait_oscillator();
-        if (put({kMode1, static_cast<std::uint8_t>(awake | kRestart)}) != hal::Status::kOk)
+        if (put({kMode1, asleep}) != hal::Status::kOk || put({kPreScale, pre}) != hal::Status::kOk)
             return hal::Status::kIoError;
         period_us_ = 1e6 * 4096.0 * (pre + 1) / osc_hz_;
         open_ = true;
+        const auto fail = [this] {
+            open_ = false;
+            return hal::Status::kIoError;
+        };
         for (std::size_t i = 0; i < ch_.size(); ++i)
             if (write(static_cast<hal::Channel>(i), cal_[i].centre) != hal::Status::kOk)
-                return hal::Status::kIoError;
+                return fail();
+        if (put({kMode2, kOutDrv}) != hal::Status::kOk || put({kMode1, awake}) != hal::Status::kOk)
+            return fail();
+        wait_oscillator();
+        if (put({kMode1, static_cast<std::uint8_t>(awake | kRestart)}) != hal::Status::kOk)
+            return fail();
         return hal::Status::kOk;
     }
 

@@ -30,7 +30,8 @@ public:
     StorageFile(const StorageFile&) = delete;
     StorageFile& operator=(const StorageFile&) = delete;
 
-    // Replaces `name` and returns when the data and the rename are on the medium.
+    // Replaces `name` and returns when the data and the rename are on the medium (after a
+    // background write in flight, if any: one write at a time).
     hal::Status write(std::string_view name, std::span<const std::byte> blob) noexcept;
     // Starts the same replacement; `blob` must stay untouched until poll_write() stops
     // answering kNotReady. kNotReady while a write is in flight, kInvalidArgument for a bad name.
@@ -48,6 +49,7 @@ private:
     // Builds folder/name[suffix] into buf; false if too long or the name is not allowed.
     bool path(std::string_view name, const char* suffix, Path& buf) const noexcept;
     void run() noexcept;
+    hal::Status replace(std::string_view name, std::span<const std::byte> blob) noexcept;
 
     Path folder_{};
     std::mutex m_;

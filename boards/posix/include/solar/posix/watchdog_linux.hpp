@@ -45,14 +45,15 @@ public:
     void kick() noexcept;         // the device and systemd's watchdog
     [[nodiscard]] hal::StampNs timeout_ns() const noexcept { return timeout_ns_; }
     [[nodiscard]] bool device_open() const noexcept { return fd_ >= 0; }
-    [[nodiscard]] std::uint64_t kicks() const noexcept { return kicks_; }
+    [[nodiscard]] std::uint64_t kicks() const noexcept { return kicks_; }  // the device took
+    [[nodiscard]] std::uint64_t failed_kicks() const noexcept { return failed_kicks_; }
     [[nodiscard]] SdNotify& systemd() noexcept { return sd_; }
 
 private:
     std::array<char, 128> path_{};
     int fd_ = -1;
     hal::StampNs timeout_ns_;
-    std::uint64_t kicks_ = 0;
+    std::uint64_t kicks_ = 0, failed_kicks_ = 0;
     SdNotify sd_;
 };
 static_assert(hal::Watchdog<WatchdogLinux>);
