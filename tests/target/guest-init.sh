@@ -33,7 +33,8 @@ done
 echo 2 > /tmp/pwm/pwmchip0/npwm
 : > /tmp/pwm/pwmchip0/export
 
-# The person's gamepad: a uinput device moved by a script through a FIFO.
+# The person's gamepad: a uinput device moved by a script through a FIFO (fd 3 here; every
+# other process is started without it, so closing it ends the script and the gamepad).
 mkfifo /tmp/pad
 solar-target-gamepad < /tmp/pad > /tmp/pad.sys &
 exec 3> /tmp/pad
@@ -66,15 +67,15 @@ timeout_s = 10
 TOML
 
 say "solar-selftest begins"
-solar-selftest --config /etc/solar/car.toml > /tmp/selftest.log 2>&1
+solar-selftest --config /etc/solar/car.toml > /tmp/selftest.log 2>&1 3>&-
 st=$?
 sed 's/^/SOLAR-TARGET: selftest| /' /tmp/selftest.log
 check selftest $st "exit $st, $(tail -1 /tmp/selftest.log)"
 
 say "solar-drive begins"
-candump -L vcan0 > /tmp/candump.log &
+candump -L vcan0 > /tmp/candump.log 3>&- &
 dump=$!
-solar-drive --config /etc/solar/car.toml > /tmp/drive.log 2>&1 &
+solar-drive --config /etc/solar/car.toml > /tmp/drive.log 2>&1 3>&- &
 drive=$!
 for i in $(seq 1 100); do grep -q "may arm\|REFUSES" /tmp/drive.log 2>/dev/null && break; sleep 0.2; done
 sleep 1
@@ -134,19 +135,17 @@ grep -q "CAN bus error-passive" /tmp/drive.log && grep -q "CAN bus bus-off" /tmp
   sed -n '/CAN bus bus-off/,$p' /tmp/drive.log | grep -q "CAN bus error-active"
 check can-error-states $? "$(grep 'CAN bus' /tmp/drive.log | tr '\n' ' ')"
 decoded=$(solar-target-can decode /tmp/candump.log)
-echo "$decoded" | grep -q "(counter gaps 0)" && echo "$decoded" | grep -q "modes 0 1 2 5$" &&
+# One gap in the telemetry's counter: the frames the car could not send while bus-off.
+echo "$decoded" | grep -q "(counter gaps 1)" && echo "$decoded" | grep -q "modes 0 1 2 5$" &&
   echo "$decoded" | grep -q "highest failsafe cause 1"
 check candump-telemetry $? "$decoded"
 [ "$drive_rc" = 0 ]; check drive-exit $? "exit $drive_rc"
-# A failed pre-arm check: the servo's PWM chip is missing. solar-drive runs but never arms,
-# whatever the gamepad does, and says which check failed.
+# A failed pre-arm check: the servo's PWM chip is missing. solar-drive never arms: it says
+# which check failed, leaves the outputs neutral and exits 3 (systemd would start it again).
 sed 's|sysfs_root = "/tmp/pwm"|sysfs_root = "/tmp/no-pwm"|' /etc/solar/car.toml > /tmp/bad.toml
 pad key 304 1; pad key 304 0; pad sleep 200   # the switch low: only the servo check fails
-solar-drive --config /tmp/bad.toml --steps 150 > /tmp/refused.log 2>&1 &
-refused=$!
-sleep 4
-pad key 307 1; pad key 307 0; pad axis 1 -8000; pad sleep 1500; pad axis 1 0
-wait $refused
+sleep 0.5
+solar-drive --config /tmp/bad.toml > /tmp/refused.log 2>&1 3>&-
 refused_rc=$?
 sed 's/^/SOLAR-TARGET: refused| /' /tmp/refused.log
 [ "$refused_rc" = 3 ] && grep -q "refused: pre-arm check failed: servo" /tmp/refused.log &&
@@ -154,12 +153,12 @@ sed 's/^/SOLAR-TARGET: refused| /' /tmp/refused.log
 check prearm-refusal $? "exit $refused_rc, $(grep 'refused:' /tmp/refused.log)"
 
 # The gamepad goes away mid-drive (the uinput device destroyed): a lost RC, failsafe (cause 2).
-solar-drive --config /etc/solar/car.toml > /tmp/unplug.log 2>&1 &
+solar-drive --config /etc/solar/car.toml > /tmp/unplug.log 2>&1 3>&- &
 drive=$!
 for i in $(seq 1 100); do grep -q "may arm\|REFUSES" /tmp/unplug.log 2>/dev/null && break; sleep 0.2; done
 pad key 307 1; pad key 307 0; pad axis 1 -6000; pad sleep 1000
 sleep 1.5
-exec 3>&-   # the script ends: the virtual gamepad is destroyed
+exec 3>&-   # the script ends: the virtual gamepad is destroyed (no other process holds the FIFO)
 sleep 1
 kill -TERM $drive
 wait $drive
