@@ -124,9 +124,10 @@ TEST(StorageFile, DestroyingItFinishesTheWriteInFlight) {
     EXPECT_TRUE(holds(out, size, big.size(), std::byte{6}));
 }
 
-// A power cut or a crash at any moment of a save: a child process replaces the model and is
-// killed (SIGKILL) at a random moment within the time a whole write takes; the model there
-// afterwards is the old one or the new one, whole, every time.
+// A crash at any moment of a save (a kill; a power cut also loses the page cache, which only
+// fsync covers): a child process replaces the model and is killed (SIGKILL) at a random moment
+// within the time a whole write takes; the model there afterwards is the old one or the new
+// one, whole, every time.
 TEST(StorageFile, AWriteKilledAtAThousandRandomMomentsLeavesTheOldOrTheNewModel) {
     TempDir dir;
     constexpr std::size_t kBytes = 256 * 1024;
