@@ -1,6 +1,6 @@
 solar_add_gtest(NAME test_cli
   SOURCES test_cli.cpp
-  LIBS nlohmann_json::nlohmann_json opencv_core opencv_imgcodecs
+  LIBS nlohmann_json::nlohmann_json opencv_core opencv_imgcodecs opencv_imgproc solar::host_sim
   LABELS unit)
 target_compile_definitions(test_cli PRIVATE SOLAR_CLI="$<TARGET_FILE:solar>")
 add_dependencies(test_cli solar)

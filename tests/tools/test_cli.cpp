@@ -10,6 +10,10 @@
 #include <iterator>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <optional>
+#include <solar/host_sim/board.hpp>
+#include <solar/host_sim/scenario.hpp>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -214,6 +218,35 @@ TEST(CliExperiment, ForkKeepsBothBranchesWhereAveragingPeersFail) {
     EXPECT_EQ(lines(bad.out).at(0)["status"], "bad_checksum");
     std::filesystem::remove(model);
     EXPECT_EQ(run("model info /nonexistent/model.bin").status, 2);
+}
+
+// `solar sim render` writes each PNG as the camera saw it: read back (OpenCV reads BGR), its
+// pixels are the simulated camera's RGB frame, channel for channel (they were swapped before).
+TEST(CliSim, RenderedPngsHoldTheCamerasColours) {
+    const auto dir =
+        std::filesystem::temp_directory_path() / ("solar_cli_render_" + std::to_string(::getpid()));
+    std::filesystem::remove_all(dir);
+    const CliRun r =
+        run("sim render --scenario loop --seconds 0.1 --every 1 --out " + dir.string());
+    ASSERT_EQ(r.status, 0) << r.out;
+    const cv::Mat png = cv::imread((dir / "frame_00001.png").string(), cv::IMREAD_UNCHANGED);
+    ASSERT_FALSE(png.empty());
+    // The same world in-process: the same seed renders bit-identical frames.
+    std::string error;
+    auto sc = solar::host_sim::load_scenario(solar::host_sim::resolve_scenario("loop"), error);
+    ASSERT_TRUE(sc) << error;
+    ASSERT_TRUE(sc->camera.rgb);
+    solar::host_sim::HostSimBoard::Devices d(std::move(*sc), dir.string(), true);
+    std::optional<solar::hal::Frame> f;
+    while (!(f = d.camera.try_latest())) solar::host_sim::step_manual(d);
+    ASSERT_EQ(f->sequence, 1u);
+    const cv::Mat cam(f->height, f->width, CV_8UC3, const_cast<std::uint8_t*>(f->data),
+                      static_cast<std::size_t>(f->stride_bytes));
+    cv::Mat png_rgb;
+    cv::cvtColor(png, png_rgb, cv::COLOR_BGR2RGB);
+    ASSERT_EQ(png_rgb.size(), cam.size());
+    EXPECT_EQ(cv::norm(png_rgb, cam, cv::NORM_INF), 0.0);
+    std::filesystem::remove_all(dir);
 }
 
 }  // namespace

@@ -105,7 +105,8 @@ int run_render(const std::string& scenario, const std::string& out, double secon
         cv::resize(bgr, big, {cam.width * 4, cam.height * 4}, 0, 0, cv::INTER_NEAREST);
         if (video.isOpened()) video.write(big);
         if (f->sequence % static_cast<std::uint64_t>(every) == 1 || every == 1) {
-            cv::imwrite(fmt::format("{}/frame_{:05d}.png", out, f->sequence), img);
+            // OpenCV writes BGR: the converted frame for colour, the luma itself for grey.
+            cv::imwrite(fmt::format("{}/frame_{:05d}.png", out, f->sequence), cam.rgb ? bgr : img);
             ++written;
         }
     }
