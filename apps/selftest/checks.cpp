@@ -18,7 +18,7 @@ namespace solar::selftest {
 namespace {
 using config_scalar = drive::config::Scalar;  // the car's learner scalar
 hal::StampNs now_ns() noexcept {
-    return posix::ClockMonotonic{}.now_ns();
+    return posix::monotonic_ns();
 }
 const char* status(hal::Status s) noexcept {
     return hal::to_string(s).data();

@@ -66,6 +66,18 @@ inline constexpr std::array<Check, 8> kChecks{{
     {"control_loop", true, false, check_loop},
 }};
 
+// Opens every device once (CAN only if an interface is configured) and returns the checks
+// context with what each opening said. The watchdog is left to its check (and the loop).
+inline Context open_devices(linux_car::LinuxCarBoard::Devices& dev,
+                            const linux_car::CarConfig& cfg) noexcept {
+    return Context{dev,
+                   cfg,
+                   dev.camera.open(),
+                   dev.servo.open(),
+                   dev.rc.open(),
+                   cfg.can_interface.empty() ? hal::Status::kOk : dev.can.open()};
+}
+
 struct Summary {
     int passed = 0, failed = 0, skipped = 0;
     int mandatory_failed = 0;  // these refuse arming (names below)

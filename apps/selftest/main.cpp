@@ -21,13 +21,7 @@ int main(int argc, char** argv) {
         return 2;
     }
     static solar::linux_car::LinuxCarBoard::Devices dev(g_cfg);
-    solar::selftest::Context ctx{
-        dev,
-        g_cfg,
-        dev.camera.open(),
-        dev.servo.open(),
-        dev.rc.open(),
-        g_cfg.can_interface.empty() ? solar::hal::Status::kOk : dev.can.open()};
+    solar::selftest::Context ctx = solar::selftest::open_devices(dev, g_cfg);
     ctx.allocation_count = []() noexcept { return solar::test::allocation_count(); };
     const auto s = solar::selftest::run_checks(ctx, false, stdout);
     std::printf("%d passed, %d failed, %d skipped\n", s.passed, s.failed, s.skipped);

@@ -68,13 +68,7 @@ int main(int argc, char** argv) {
     std::signal(SIGINT, on_signal);
 
     static lc::LinuxCarBoard::Devices dev(g_cfg);
-    solar::selftest::Context ctx{
-        dev,
-        g_cfg,
-        dev.camera.open(),
-        dev.servo.open(),
-        dev.rc.open(),
-        g_cfg.can_interface.empty() ? solar::hal::Status::kOk : dev.can.open()};
+    solar::selftest::Context ctx = solar::selftest::open_devices(dev, g_cfg);
     std::printf("solar-drive: pre-arm checks\n");
     const auto checks = solar::selftest::run_checks(ctx, true, stdout);
     static drive::DriveLoop<lc::LinuxCarBoard> loop(dev, g_brain, settings_for(g_cfg));

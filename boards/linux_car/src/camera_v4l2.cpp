@@ -2,6 +2,8 @@
 // STREAMON), non-blocking; every waiting buffer is dequeued and only the newest kept.
 #include "solar/linux_car/camera_v4l2.hpp"
 
+#include "solar/posix/clock_monotonic.hpp"
+
 #include <fcntl.h>
 #include <linux/videodev2.h>
 #include <poll.h>
@@ -16,11 +18,7 @@
 
 namespace solar::linux_car {
 namespace {
-hal::StampNs monotonic_ns() noexcept {
-    timespec t{};
-    ::clock_gettime(CLOCK_MONOTONIC, &t);
-    return static_cast<hal::StampNs>(t.tv_sec) * hal::kNsPerS + t.tv_nsec;
-}
+using posix::monotonic_ns;
 int xioctl(int fd, unsigned long req, void* arg) noexcept {
     int r;
     do r = ::ioctl(fd, req, arg);

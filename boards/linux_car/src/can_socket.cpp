@@ -2,6 +2,8 @@
 // CAN_RAW_ERR_FILTER, SO_TIMESTAMPNS and SO_RXQ_OVFL; recvmsg for the ancillary data.
 #include "solar/linux_car/can_socket.hpp"
 
+#include "solar/posix/clock_monotonic.hpp"
+
 #include <linux/can.h>
 #include <linux/can/error.h>
 #include <linux/can/raw.h>
@@ -18,9 +20,10 @@
 
 namespace solar::linux_car {
 namespace {
-hal::StampNs clock_ns(clockid_t id) noexcept {
+using posix::monotonic_ns;
+hal::StampNs realtime_ns() noexcept {
     timespec t{};
-    ::clock_gettime(id, &t);
+    ::clock_gettime(CLOCK_REALTIME, &t);
     return static_cast<hal::StampNs>(t.tv_sec) * hal::kNsPerS + t.tv_nsec;
 }
 }  // namespace
@@ -37,7 +40,7 @@ CanSocket::~CanSocket() {
 hal::Status CanSocket::open() noexcept {
     if (fd_ >= 0) ::close(fd_);
     fd_ = -1;
-    last_open_try_ns_ = clock_ns(CLOCK_MONOTONIC);
+    last_open_try_ns_ = monotonic_ns();
     const int fd = ::socket(PF_CAN, SOCK_RAW | SOCK_NONBLOCK | SOCK_CLOEXEC, CAN_RAW);
     if (fd < 0) return hal::Status::kIoError;
     ifreq ifr{};
@@ -69,7 +72,7 @@ hal::Status CanSocket::open() noexcept {
 
 bool CanSocket::reopen_if_due() noexcept {
     if (fd_ >= 0) return true;
-    if (clock_ns(CLOCK_MONOTONIC) - last_open_try_ns_ < hal::kNsPerS / 2) return false;
+    if (monotonic_ns() - last_open_try_ns_ < hal::kNsPerS / 2) return false;
     const bool ok = open() == hal::Status::kOk;
     if (ok) ++reopens_;
     return ok;
@@ -170,7 +173,7 @@ void CanSocket::on_error_frame(std::uint32_t can_id, const std::uint8_t* data) n
 
 hal::Status CanSocket::receive(hal::CanFrame& f, hal::StampNs timeout_ns) noexcept {
     if (!reopen_if_due()) return hal::Status::kIoError;
-    const hal::StampNs until = clock_ns(CLOCK_MONOTONIC) + (timeout_ns > 0 ? timeout_ns : 0);
+    const hal::StampNs until = monotonic_ns() + (timeout_ns > 0 ? timeout_ns : 0);
     while (true) {
         can_frame k{};
         iovec iov{&k, sizeof(k)};
@@ -183,7 +186,7 @@ hal::Status CanSocket::receive(hal::CanFrame& f, hal::StampNs timeout_ns) noexce
         const ssize_t n = ::recvmsg(fd_, &msg, 0);
         if (n < 0 && errno == EINTR) continue;
         if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) {
-            const hal::StampNs left = until - clock_ns(CLOCK_MONOTONIC);
+            const hal::StampNs left = until - monotonic_ns();
             if (left <= 0) return timeout_ns > 0 ? hal::Status::kTimeout : hal::Status::kNotReady;
             pollfd p{fd_, POLLIN, 0};
             const int ms = static_cast<int>((left + hal::kNsPerMs - 1) / hal::kNsPerMs);
@@ -198,7 +201,7 @@ hal::Status CanSocket::receive(hal::CanFrame& f, hal::StampNs timeout_ns) noexce
             return hal::Status::kIoError;
         }
         if (n != static_cast<ssize_t>(sizeof(k))) continue;  // CAN FD or short: not ours
-        hal::StampNs stamp = clock_ns(CLOCK_MONOTONIC);
+        hal::StampNs stamp = monotonic_ns();
         for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c; c = CMSG_NXTHDR(&msg, c)) {
             if (c->cmsg_level != SOL_SOCKET) continue;
             if (c->cmsg_type == SO_TIMESTAMPNS) {
@@ -208,7 +211,7 @@ hal::Status CanSocket::receive(hal::CanFrame& f, hal::StampNs timeout_ns) noexce
                 std::memcpy(&ts, CMSG_DATA(c), sizeof(ts));
                 const hal::StampNs real =
                     static_cast<hal::StampNs>(ts.tv_sec) * hal::kNsPerS + ts.tv_nsec;
-                const hal::StampNs age = clock_ns(CLOCK_REALTIME) - real;
+                const hal::StampNs age = realtime_ns() - real;
                 if (age >= 0 && age < 10 * hal::kNsPerS) stamp -= age;
             } else if (c->cmsg_type == SO_RXQ_OVFL) {
                 std::uint32_t drops = 0;

@@ -2,6 +2,8 @@
 // the device opened non-blocking with monotonic event times, reopened after it goes away.
 #include "solar/linux_car/rc_gamepad.hpp"
 
+#include "solar/posix/clock_monotonic.hpp"
+
 #include <fcntl.h>
 #include <sys/ioctl.h>
 #include <time.h>
@@ -13,11 +15,7 @@
 
 namespace solar::linux_car {
 namespace {
-hal::StampNs monotonic_ns() noexcept {
-    timespec t{};
-    ::clock_gettime(CLOCK_MONOTONIC, &t);
-    return static_cast<hal::StampNs>(t.tv_sec) * hal::kNsPerS + t.tv_nsec;
-}
+using posix::monotonic_ns;
 bool valid_axis(int a) noexcept {
     return a >= 0 && a < ABS_CNT;
 }

@@ -1,6 +1,7 @@
 // WatchdogLinux (Documentation/watchdog/watchdog-api.rst) and SdNotify (sd_notify(3)'s
 // protocol: one datagram per message on the AF_UNIX socket in $NOTIFY_SOCKET).
 #include "solar/posix/watchdog_linux.hpp"
+#include "solar/posix/clock_monotonic.hpp"
 
 #include <fcntl.h>
 #include <linux/watchdog.h>
@@ -15,13 +16,7 @@
 #include <cstring>
 
 namespace solar::posix {
-namespace {
-hal::StampNs monotonic_ns() noexcept {
-    timespec t{};
-    ::clock_gettime(CLOCK_MONOTONIC, &t);
-    return static_cast<hal::StampNs>(t.tv_sec) * hal::kNsPerS + t.tv_nsec;
-}
-}  // namespace
+namespace {}  // namespace
 
 SdNotify::SdNotify() noexcept {
     const char* sock = std::getenv("NOTIFY_SOCKET");
