@@ -8,3 +8,13 @@ target_link_libraries(solar_host_sim PUBLIC solar::hal solar::posix opencv_core
                               solar::warnings)
 target_compile_definitions(solar_host_sim PRIVATE
   SOLAR_HOST_SIM_SCENARIO_DIR="${CMAKE_CURRENT_SOURCE_DIR}/scenarios")
+
+# The suite's ground photographs: from Debian packages into the build, never committed
+# (boards/host_sim/photos). Host-side scenarios name them "photo:etr/grass01.png".
+set(SOLAR_PHOTOS_DIR ${CMAKE_BINARY_DIR}/photos)
+add_custom_command(OUTPUT ${SOLAR_PHOTOS_DIR}/.stamp
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/photos/fetch-photos.sh ${SOLAR_PHOTOS_DIR}
+  DEPENDS photos/fetch-photos.sh photos/photos.txt
+  COMMENT "Ground photographs from Debian packages into ${SOLAR_PHOTOS_DIR}")
+add_custom_target(photos ALL DEPENDS ${SOLAR_PHOTOS_DIR}/.stamp)
+target_compile_definitions(solar_host_sim PRIVATE SOLAR_PHOTOS_DIR="${SOLAR_PHOTOS_DIR}")

@@ -6,9 +6,10 @@ solar_add_gtest(NAME test_posix
 
 if(SOLAR_BUILD_TOOLS)
   solar_add_gtest(NAME test_host_sim
-    SOURCES host_sim/test_render.cpp host_sim/test_world.cpp
-    LIBS solar::host_sim opencv_imgcodecs
+    SOURCES host_sim/test_render.cpp host_sim/test_render_photo.cpp host_sim/test_world.cpp
+    LIBS solar::host_sim opencv_imgcodecs opencv_imgproc
     LABELS unit)
+  add_dependencies(test_host_sim photos)
 
   # Whole-lap teacher runs: slower, labelled `sim`.
   solar_add_gtest(NAME test_host_sim_laps

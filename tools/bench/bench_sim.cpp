@@ -50,10 +50,26 @@ void BM_RenderOnlyLuma160x120(benchmark::State& state) {
     state.SetItemsProcessed(state.iterations());
 }
 
+// The renderer alone on one thread (the steps above use two where there are two cores).
+void BM_RenderOnlyRgb160x120OneThread(benchmark::State& state) {
+    const hs::Scenario sc = scenario(true);
+    const hs::Ground ground(sc);
+    const hs::Renderer renderer(sc.camera, false);
+    std::vector<std::uint8_t> out(160 * 120 * 3);
+    const hs::Simulation sim(sc, false);
+    const hs::Pose2 cam = sim.vehicle().camera_pose();
+    for (auto _ : state) {
+        renderer.render(ground, cam, {}, hs::LightState{}, 1, true, out.data());
+        benchmark::DoNotOptimize(out.data());
+    }
+    state.SetItemsProcessed(state.iterations());
+}
+
 BENCHMARK(BM_StepRenderLuma160x120)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_StepRenderRgb160x120)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_StepNoRender)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_RenderOnlyLuma160x120)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_RenderOnlyRgb160x120OneThread)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 

@@ -388,6 +388,7 @@ int run_steer(const ExperimentOptions& o) {
         return 2;
     }
     sc->seed = o.seed + 10;
+    sc->camera.rgb = false;  // the prototype's figures are on luma (ALGORITHMS.md 7)
     const double train_s = 60, test_from_s = 80, test_to_s = 180;
     sc->duration_s = test_to_s + 1;
     auto dev = std::make_unique<solar::host_sim::HostSimBoard::Devices>(*sc, "/tmp", true);

@@ -2,6 +2,7 @@
 #include "solar/host_sim/scenario.hpp"
 
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -22,6 +23,19 @@ struct ScenarioError : std::runtime_error {
 [[noreturn]] void fail(const std::string& where, const std::string& what) {
     throw ScenarioError(where + ": " + what);
 }
+
+}  // namespace
+
+std::filesystem::path photos_dir() {
+    if (const char* env = std::getenv("SOLAR_PHOTOS_DIR"); env && *env) return env;
+#ifdef SOLAR_PHOTOS_DIR
+    return SOLAR_PHOTOS_DIR;
+#else
+    return "photos";
+#endif
+}
+
+namespace {
 
 // Named materials a scenario can use without defining them.
 Material preset(const std::string& name) {
@@ -63,7 +77,17 @@ Material read_material(const json& j, const std::string& where, const std::strin
     m.streak = j.value("streak", m.streak);
     m.speckle = j.value("speckle", m.speckle);
     if (j.contains("image")) {
-        std::filesystem::path p = j.at("image").get<std::string>();
+        const std::string name = j.at("image").get<std::string>();
+        std::filesystem::path p = name;
+        if (name.rfind("photo:", 0) == 0) {
+            // One of the ground photographs the build fetches (boards/host_sim/photos).
+            p = photos_dir() / name.substr(6);
+            if (!std::filesystem::exists(p))
+                fail(where, "photograph '" + name.substr(6) + "' not found in " +
+                                photos_dir().string() +
+                                " (the build fetches them: cmake --build --preset host --target "
+                                "photos; or set SOLAR_PHOTOS_DIR)");
+        }
         if (p.is_relative()) p = std::filesystem::path(base_dir) / p;
         if (!std::filesystem::exists(p)) fail(where, "image file not found: " + p.string());
         m.image = p.string();
@@ -267,6 +291,15 @@ Scenario parse(const json& j, const std::string& base_dir) {
         cam.fps = c.value("fps", cam.fps);
         cam.rgb = c.value("format", std::string("luma")) == "rgb";
         cam.noise_sigma = c.value("noise_sigma", cam.noise_sigma);
+        cam.max_range_m = c.value("max_range_m", cam.max_range_m);
+        const std::string filter = c.value("filter", std::string("area"));
+        if (filter == "area")
+            cam.filter = CameraSpec::Filter::kArea;
+        else if (filter == "point")
+            cam.filter = CameraSpec::Filter::kPoint;
+        else
+            fail("camera.filter", "must be \"area\" or \"point\"");
+        if (!(cam.max_range_m > 1)) fail("camera.max_range_m", "must be > 1");
         if (cam.width < 16 || cam.width > 1920 || cam.height < 12 || cam.height > 1080)
             fail("camera", "width x height must be 16x12 .. 1920x1080");
         if (!(cam.fps > 0 && cam.fps <= 240)) fail("camera.fps", "must be in (0, 240]");

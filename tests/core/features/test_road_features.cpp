@@ -255,3 +255,30 @@ TEST(AreaDownsample, AgreesWithOpenCvInterArea) {
 #endif
 
 }  // namespace
+
+// Texture energy tells a grainy road from a smooth verge of the same mean grey, and does not
+// change with exposure (the mean gradient is divided by the mean level).
+TEST(RoadFeatures, TextureEnergyTellsGrainFromSmoothOfTheSameGrey) {
+    const int w = 160, h = 120, top = 40;
+    std::vector<std::uint8_t> img(static_cast<std::size_t>(w * h));
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            const bool road = x < w / 2;  // left half: a checker of 90 and 150 (mean 120)
+            img[static_cast<std::size_t>(y * w + x)] =
+                road ? static_cast<std::uint8_t>(((x + y) % 2) ? 150 : 90) : 120;
+        }
+    auto dim = img;
+    for (std::uint8_t& v : dim) v = static_cast<std::uint8_t>(v / 2);
+    using F = solar::features::RoadFeatures<32, 16, 7, false, false, true>;
+    static_assert(F::kInputs == 2 * 32 * 16 * 7 && F::kTexturePlane == 1);
+    F a, b;
+    ASSERT_TRUE(a.compute({img.data(), w, h, w, 1}, top));
+    ASSERT_TRUE(b.compute({dim.data(), w, h, w, 1}, top));
+    // Road cells: |dx| + |dy| = 120 per pixel over a mean of 120 (+ the floor of 8).
+    EXPECT_NEAR(a.texture[0], 120.f / 128.f, 0.02f);
+    EXPECT_NEAR(a.texture[31], 0.f, 1e-6);    // the smooth verge
+    EXPECT_NEAR(a.grid[0], a.grid[31], 2.f);  // the same grey (a 5 x 5 cell of the checker)
+    // Halved exposure: 60 over 60 + 8.
+    EXPECT_NEAR(b.texture[0], 60.f / 68.f, 0.02f);
+    EXPECT_GE(a.input.count, 2 * 32 * 16 * 2);
+}

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <array>
+#include <filesystem>
 #include <optional>
 #include <string>
 #include <vector>
@@ -80,6 +81,10 @@ struct CameraSpec {
     bool rgb = false;
     double noise_sigma = 2.0;  // grey levels
     double max_range_m = 25;
+    // How the ground is sampled: kArea, as a lens and sensor do (each pixel's footprint,
+    // mipmapped textures); kPoint, the first renderer's one sample per pixel of a map baked
+    // at 2 cm (kept for the shipped five scenarios until the learner holds up on kArea).
+    enum class Filter { kArea, kPoint } filter = Filter::kArea;
 };
 
 struct TeacherSpec {
@@ -133,6 +138,10 @@ struct Scenario {
 [[nodiscard]] std::optional<Scenario> parse_scenario(const std::string& json_text,
                                                      const std::string& base_dir,
                                                      std::string& error);
+
+// Where "photo:NAME/FILE" images are: $SOLAR_PHOTOS_DIR, else the build's photos folder
+// (boards/host_sim/photos/fetch-photos.sh fills it from Debian packages).
+[[nodiscard]] std::filesystem::path photos_dir();
 
 // The folder of the shipped scenarios (set at build time), and a shipped scenario by name.
 [[nodiscard]] std::string scenario_dir();

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 
@@ -153,6 +154,37 @@ bool area_downsample_rgb(const ImageView& img, int top_row, Grid<W, H>& r, Grid<
                                          });
 }
 
+// Luma of pixel x of a row (BT.601; YUYV carries it as Y).
+[[nodiscard]] inline float luma_at(const ImageView& img, const std::uint8_t* row, int x) noexcept {
+    if (img.channels == 1) return row[x];
+    if (img.channels == 2) return row[2 * x];
+    const std::uint8_t* p = row + 3 * x;
+    return 0.299f * p[0] + 0.587f * p[1] + 0.114f * p[2];
+}
+
+// Texture energy of each cell: the mean absolute luma gradient (forward differences across
+// and down, |dx| + |dy|, in grey levels per pixel) over the cell's pixels, divided by the
+// cell's mean luma (plus kTextureFloor) so that exposure does not change it. Rows
+// [top_row, height); false (`out` untouched) for an unusable image or ROI.
+inline constexpr float kTextureFloor = 8.f;
+template <int W, int H>
+bool area_texture(const ImageView& img, int top_row, Grid<W, H>& out) noexcept {
+    Grid<W, H> mean{};
+    const std::uint8_t* end = img.data + static_cast<std::ptrdiff_t>(img.height) * img.stride_bytes;
+    if (!area_downsample_with<W, H, 2>(
+            img, top_row, {&out, &mean}, [&](const std::uint8_t* row, int x, float* v) noexcept {
+                const float here = luma_at(img, row, x);
+                const float right = x + 1 < img.width ? luma_at(img, row, x + 1) : here;
+                const std::uint8_t* below = row + img.stride_bytes;
+                const float down = below < end ? luma_at(img, below, x) : here;
+                v[0] = std::abs(right - here) + std::abs(down - here);
+                v[1] = here;
+            }))
+        return false;
+    for (std::size_t i = 0; i < out.size(); ++i) out[i] = out[i] / (mean[i] + kTextureFloor);
+    return true;
+}
+
 // Chromaticity of a cell from its mean colour, unchanged when light scales R, G and B
 // alike (shadows, exposure): excess green (2G - R - B) / (R + G + B) (grass against a grey
 // road) and (R - B) / (R + G + B) (warm against cold: dirt, cones). 0 for a black cell.
@@ -174,13 +206,18 @@ struct Chroma {
 // - With WithChroma two more planes follow: excess green and red-blue chromaticity (Chroma,
 //   each over kChromaLo..kChromaHi), which shadows do not change; the thumbnail then holds
 //   luma and excess green. A luma-only camera gives chroma 0 everywhere (no information).
-template <int W, int H, int Pix, bool NormaliseGain = false, bool WithChroma = false>
+// - With WithTexture a plane of texture energy follows (area_texture, over 0..kTextureHi): a
+//   road that differs from its verge by its grain alone (gravel in grass of the same grey).
+template <int W, int H, int Pix, bool NormaliseGain = false, bool WithChroma = false,
+          bool WithTexture = false>
 struct RoadFeatures {
     static constexpr float kGainMean = 110.f;
     static constexpr float kChromaLo = -0.4f, kChromaHi = 0.6f;
+    static constexpr float kTextureHi = 0.8f;
     static_assert(W % 2 == 0 && H % 2 == 0, "the thumbnail halves the grid");
     static constexpr int kCells = W * H;
-    static constexpr int kPlanes = WithChroma ? 3 : 1;
+    static constexpr int kPlanes = 1 + (WithChroma ? 2 : 0) + (WithTexture ? 1 : 0);
+    static constexpr int kTexturePlane = WithChroma ? 3 : 1;  // its index, WithTexture only
     static constexpr int kInputs = kCells * Pix * kPlanes;
     static constexpr int kThumbW = W / 2, kThumbH = H / 2;
     static constexpr int kThumbPlanes = 1;
@@ -190,6 +227,7 @@ struct RoadFeatures {
 
     Grid<W, H> grid{};                      // luma (after gain normalisation)
     Grid<W, H> excess_green{}, red_blue{};  // chromaticity (WithChroma only)
+    Grid<W, H> texture{};                   // texture energy (WithTexture only)
     Input input;
     Thumb thumb = Thumb::Zero();
 
@@ -203,6 +241,12 @@ struct RoadFeatures {
         if (!downsample(img, top_row)) {
             input.valid = false;
             return false;
+        }
+        if constexpr (WithTexture) {
+            if (!area_texture<W, H>(img, top_row, texture)) {
+                input.valid = false;
+                return false;
+            }
         }
         if constexpr (NormaliseGain) {
             float sum = 0;
@@ -218,6 +262,15 @@ struct RoadFeatures {
                 input.add(kChromaCode.encode(excess_green[c]), (kCells + i) * Pix);
                 input.add(kChromaCode.encode(red_blue[c]), (2 * kCells + i) * Pix);
             }
+        }
+        if constexpr (WithTexture) {
+            static constexpr channels::Encoder<channels::Cos2Basis,
+                                               channels::LinearLayout<float, Pix>>
+                kTextureCode{{0.f, kTextureHi}};
+            for (int i = 0; i < kCells; ++i)
+                input.add(
+                    kTextureCode.encode(std::min(texture[static_cast<std::size_t>(i)], kTextureHi)),
+                    (kTexturePlane * kCells + i) * Pix);
         }
         if constexpr (!WithChroma) thumbnail(grid, 0, [](float v) { return v / 255.f; });
         if constexpr (WithChroma)
