@@ -16,6 +16,7 @@ if(SOLAR_BUILD_TOOLS)
     SOURCES host_sim/test_teacher_laps.cpp
     LIBS solar::host_sim
     LABELS sim)
+  add_dependencies(test_host_sim_laps photos)
 endif()
 
 # The car computer's devices against the nearest real things a host has (a temporary sysfs

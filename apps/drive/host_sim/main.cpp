@@ -5,6 +5,7 @@
 #include <CLI/CLI.hpp>
 
 #include <sys/utsname.h>
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -45,11 +46,33 @@ std::string machine() {
                        u.machine);
 }
 
-// The thresholds of the acceptance list (issue [4], item 9) that apply to a scenario, and
-// whether they hold. A scenario of your own is held to the loop's.
-std::vector<std::pair<std::string, bool>> checks(const dh::SessionResult& r, const Thresholds& t) {
+// The thresholds a scenario is held to. The shipped five by name: the acceptance list of issue
+// [4] (item 9). A suite track by its kind: the acceptance list of issue [6]. Any: it must not
+// have stood in failsafe, and must have driven its laps.
+std::vector<std::pair<std::string, bool>> checks(const dh::SessionResult& r, const Thresholds& t,
+                                                 const std::string& kind, int laps) {
     std::vector<std::pair<std::string, bool>> c;
-    if (r.follows) {
+    const auto road = [&](double autonomy_pct) {
+        c.emplace_back(fmt::format("autonomy >= {:.0f} %", autonomy_pct),
+                       r.autonomy_pct >= autonomy_pct);
+        c.emplace_back(fmt::format("mean abs offset <= {:.0f} % of width", t.offset_share * 100),
+                       r.mean_abs_offset_m <= t.offset_share * r.road_width_m);
+    };
+    if (kind == "road" || kind == "lighting") {
+        road(99);
+    } else if (kind == "texture") {
+        road(95);
+    } else if (kind == "split") {
+        c.emplace_back("branch as commanded in every passage",
+                       r.fork_passages > 0 && r.fork_correct == r.fork_passages);
+        c.emplace_back("never between the branches (0 s off-road)", r.offroad_s == 0);
+        c.emplace_back("no intervention (merges included)", r.interventions == 0);
+    } else if (kind == "obstacle") {
+        c.emplace_back("no collision", r.collisions == 0);
+        c.emplace_back("autonomy >= 95 %", r.autonomy_pct >= 95);
+    } else if (kind == "person") {
+        c.emplace_back("in band >= 95 %", r.follow_in_band_pct >= 95);
+    } else if (r.follows) {
         c.emplace_back(fmt::format("in band >= {:.0f} %", t.follow_pct),
                        r.follow_in_band_pct >= t.follow_pct);
     } else if (r.scenario == "fork") {
@@ -62,15 +85,14 @@ std::vector<std::pair<std::string, bool>> checks(const dh::SessionResult& r, con
         c.emplace_back(fmt::format("autonomy >= {:.0f} %", t.lighting_autonomy_pct),
                        r.autonomy_pct >= t.lighting_autonomy_pct);
     } else {
-        c.emplace_back(fmt::format("autonomy >= {:.0f} %", t.autonomy_pct),
-                       r.autonomy_pct >= t.autonomy_pct);
-        c.emplace_back(fmt::format("mean abs offset <= {:.0f} % of width", t.offset_share * 100),
-                       r.mean_abs_offset_m <= t.offset_share * r.road_width_m);
+        road(t.autonomy_pct);
     }
+    c.emplace_back("never stood in failsafe", r.failsafe_steps == 0);
+    if (!r.follows) c.emplace_back(fmt::format("{} laps driven", laps), r.laps >= laps);
     return c;
 }
 
-json to_json(const dh::SessionResult& r, const Thresholds& t) {
+json to_json(const dh::SessionResult& r, const Thresholds& t, const std::string& kind, int laps) {
     json j = {{"autonomy_pct", r.autonomy_pct},
               {"interventions", r.interventions},
               {"mean_abs_offset_m", r.mean_abs_offset_m},
@@ -83,6 +105,8 @@ json to_json(const dh::SessionResult& r, const Thresholds& t) {
               {"lessons", r.lessons},
               {"model_saves", r.saves},
               {"needs_supervision_pct", r.supervision_flag_pct},
+              {"takeovers", r.takeovers},
+              {"flag_recall_pct", r.flag_recall_pct},
               {"self_reinforcements", r.counters.self_reinforcements},
               {"match_p10_p50_p90", r.match_pct},
               {"coherence_p10_p50_p90", r.coherence_pct},
@@ -107,7 +131,7 @@ json to_json(const dh::SessionResult& r, const Thresholds& t) {
         j["obstacle_own_passages"] = r.obstacle_own_passages;
     }
     json c = json::object();
-    for (const auto& [what, ok] : checks(r, t)) c[what] = ok;
+    for (const auto& [what, ok] : checks(r, t, kind, laps)) c[what] = ok;
     j["thresholds_met"] = c;
     return j;
 }
@@ -169,8 +193,17 @@ int main(int argc, char** argv) {
         ->delimiter(',')
         ->check(CLI::IsMember({"left", "straight", "right"}));
     unsigned long long seed = 0;
-    const CLI::Option* seed_opt =
+    CLI::Option* seed_opt =
         app.add_option("--seed", seed, "Seed of every scenario's world (default: each its own)");
+    int seeds = 1;
+    app.add_option("--seeds", seeds,
+                   "Repeat each scenario with N world seeds: its own, then 1 .. N-1")
+        ->check(CLI::Range(1, 100))
+        ->excludes(seed_opt);
+    bool suite = false;
+    app.add_flag(
+        "--suite", suite,
+        "Run the suite of tracks in boards/host_sim/scenarios/suite (with any --scenario)");
     bool no_priors = false;
     app.add_flag("--no-route-priors", no_priors, "The navigator sends no route priors");
     bool record = false;
@@ -181,9 +214,19 @@ int main(int argc, char** argv) {
         ->capture_default_str()
         ->check(CLI::Range(0.0, 0.5));
     app.add_flag("--json", json_out, "Print report.json on stdout instead of the summary");
+    const CLI::Option* scenario_opt = app.get_option("--scenario");
     CLI11_PARSE(app, argc, argv);
     so.route_priors = !no_priors;
     if (*seed_opt) so.seed = seed;
+    if (suite) {
+        if (!*scenario_opt) scenarios.clear();
+        std::vector<std::string> tracks;
+        for (const auto& e :
+             std::filesystem::directory_iterator(solar::host_sim::scenario_dir() + "/suite"))
+            if (e.path().extension() == ".json") tracks.push_back(e.path().string());
+        std::sort(tracks.begin(), tracks.end());
+        scenarios.insert(scenarios.end(), tracks.begin(), tracks.end());
+    }
 
     std::error_code ec;
     std::filesystem::create_directories(out, ec);
@@ -199,38 +242,58 @@ int main(int argc, char** argv) {
                    {"scenarios", json::object()}};
     std::vector<dh::SessionResult> results;
     bool all_met = true;
+    std::vector<std::string> kinds, rows;
     for (const std::string& name : scenarios) {
-        dh::SessionOptions o = so;
-        o.scenario = name;
-        o.storage_dir = out + "/" + std::filesystem::path(name).stem().string() + "/storage";
-        std::filesystem::create_directories(o.storage_dir, ec);
-        if (record) o.record = out + "/" + std::filesystem::path(name).stem().string() + "/drive";
-        if (!json_out) std::cerr << fmt::format("solar-drive: {} ...\n", name);
-        // Person following has no laps: it runs for a fixed time.
-        if (name == "person") o.auto_s = person_s;
-        dh::SessionResult r = dh::run_session(o, g_brain);
-        if (!r.error.empty()) {
-            std::cerr << "solar-drive: " << name << ": " << r.error << "\n";
+        std::string error;
+        const auto sc =
+            solar::host_sim::load_scenario(solar::host_sim::resolve_scenario(name), error);
+        if (!sc) {
+            std::cerr << "solar-drive: " << error << "\n";
             return 2;
         }
-        if (!r.boot.may_save)
-            std::cerr << "solar-drive: " << name << ": the model file in " << o.storage_dir
-                      << " could not be read or put aside: nothing was saved over it\n";
-        const std::string dir = out + "/" + r.scenario;
-        std::filesystem::create_directories(dir, ec);
-        if (!solar::plot::write_png(dir + "/path.png", r.map) ||
-            !solar::plot::write_png(dir + "/steering.png", steering_plot(r)) ||
-            !solar::plot::write_png(
-                dir + "/linkage.png",
-                solar::plot::heat_map(
-                    r.linkage,
-                    fmt::format("steering linkage: {} channels (rows) x {} inputs (columns)",
-                                r.linkage.rows, r.linkage.cols),
-                    1600, 300)))
-            return 2;
-        report["scenarios"][r.scenario] = to_json(r, th);
-        for (const auto& [what, ok] : checks(r, th)) all_met = all_met && ok;
-        results.push_back(std::move(r));
+        for (int k = 0; k < seeds; ++k) {
+            dh::SessionOptions o = so;
+            o.scenario = name;
+            if (k > 0) o.seed = static_cast<unsigned long long>(k);
+            const std::string row =
+                seeds > 1 ? fmt::format("{} (seed {})", sc->name, o.seed ? *o.seed : sc->seed)
+                          : sc->name;
+            const std::string dir =
+                out + "/" + sc->name + (seeds > 1 ? fmt::format("-seed{}", k) : std::string());
+            o.storage_dir = dir + "/storage";
+            std::filesystem::create_directories(o.storage_dir, ec);
+            if (record) o.record = dir + "/drive";
+            if (!json_out) std::cerr << fmt::format("solar-drive: {} ...\n", row);
+            // Person following has no laps: it runs for a fixed time.
+            if (sc->teacher.mode == solar::host_sim::TeacherSpec::Mode::kFollow)
+                o.auto_s = person_s;
+            dh::SessionResult r = dh::run_session(o, g_brain);
+            if (!r.error.empty()) {
+                std::cerr << "solar-drive: " << name << ": " << r.error << "\n";
+                return 2;
+            }
+            if (!r.boot.may_save)
+                std::cerr << "solar-drive: " << name << ": the model file in " << o.storage_dir
+                          << " could not be read or put aside: nothing was saved over it\n";
+            if (!solar::plot::write_png(dir + "/path.png", r.map) ||
+                !solar::plot::write_png(dir + "/steering.png", steering_plot(r)) ||
+                !solar::plot::write_png(
+                    dir + "/linkage.png",
+                    solar::plot::heat_map(
+                        r.linkage,
+                        fmt::format("steering linkage: {} channels (rows) x {} inputs (columns)",
+                                    r.linkage.rows, r.linkage.cols),
+                        1600, 300)))
+                return 2;
+            json j = to_json(r, th, sc->kind, so.laps);
+            if (seeds > 1) j["seed"] = o.seed ? *o.seed : sc->seed;
+            if (!sc->kind.empty()) j["kind"] = sc->kind;
+            report["scenarios"][row] = j;
+            for (const auto& [what, ok] : checks(r, th, sc->kind, so.laps)) all_met = all_met && ok;
+            results.push_back(std::move(r));
+            kinds.push_back(sc->kind);
+            rows.push_back(row);
+        }
     }
     report["all_thresholds_met"] = all_met;
     std::ofstream(out + "/report.json") << report.dump(2) << "\n";
@@ -238,21 +301,25 @@ int main(int argc, char** argv) {
     // report.md and the summary: the same table.
     std::string table =
         "| scenario | autonomy % | interventions | mean abs offset m (of width) | off-road s | "
-        "collisions | laps | forks as commanded | in band % | thresholds |\n"
-        "|---|---|---|---|---|---|---|---|---|---|\n";
-    for (const dh::SessionResult& r : results) {
+        "collisions | laps | forks as commanded | in band % | flag before take-overs | flag up "
+        "% | thresholds |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+    for (std::size_t i = 0; i < results.size(); ++i) {
+        const dh::SessionResult& r = results[i];
         std::string verdict;
-        for (const auto& [what, ok] : checks(r, th))
+        for (const auto& [what, ok] : checks(r, th, kinds[i], so.laps))
             verdict += (verdict.empty() ? "" : "; ") + what + (ok ? " ✓" : " ✗");
         table += fmt::format(
-            "| {} | {:.1f} | {} | {} | {:.2f} | {} | {} | {} | {} | {} |\n", r.scenario,
+            "| {} | {:.1f} | {} | {} | {:.2f} | {} | {} | {} | {} | {} | {:.0f} | {} |\n", rows[i],
             r.autonomy_pct, r.interventions,
             r.follows ? std::string("-")
                       : fmt::format("{:.3f} ({:.0f} %)", r.mean_abs_offset_m,
                                     100 * r.mean_abs_offset_m / r.road_width_m),
             r.offroad_s, r.collisions, r.follows ? std::string("-") : std::to_string(r.laps),
             r.fork_passages ? fmt::format("{}/{}", r.fork_correct, r.fork_passages) : "-",
-            r.follows ? fmt::format("{:.1f}", r.follow_in_band_pct) : "-", verdict);
+            r.follows ? fmt::format("{:.1f}", r.follow_in_band_pct) : "-",
+            r.takeovers ? fmt::format("{:.0f} % of {}", r.flag_recall_pct, r.takeovers) : "-",
+            r.supervision_flag_pct, verdict);
     }
     std::ofstream md(out + "/report.md");
     md << "# solar-drive on host_sim\n\n"

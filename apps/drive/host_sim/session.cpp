@@ -124,6 +124,10 @@ SessionResult run_session(const SessionOptions& o, Brain& brain, const StepHook&
     double t_hand_over = o.teach_s;
     hs::Metrics at_hand_over;
     double sum_offset = 0, n_offset = 0, in_band = 0, n_follow = 0, flagged = 0, n_auto = 0;
+    // Self-assessment: when the flag was last up while the car drove, and the car's mode before.
+    double flag_up_s = -1e9;
+    Mode before = Mode::kDisarmed;
+    int takeovers = 0, flagged_takeovers = 0;
     std::vector<float> matches, coherences;
     std::vector<bool> near_obstacle(sim.scenario().obstacles.size(), false);
     std::vector<bool> own_pass(sim.scenario().obstacles.size(), false);
@@ -169,6 +173,12 @@ SessionResult run_session(const SessionOptions& o, Brain& brain, const StepHook&
             n_auto += 1;
             if (r.predicted) matches.push_back(r.match), coherences.push_back(r.coherence);
             flagged += r.needs_supervision ? 1 : 0;
+            const bool was_auto = before == Mode::kAutoFull || before == Mode::kAutoSteer;
+            if (was_auto && r.needs_supervision) flag_up_s = t;
+            if (was_auto && r.mode == Mode::kOverride) {  // the person takes over
+                ++takeovers;
+                if (t - flag_up_s <= 1.0) ++flagged_takeovers;
+            }
             if (!sim.scenario().open_area) {
                 const hs::RoadPoint p = sim.scenario().roads.nearest(pose.x_m, pose.y_m);
                 if (p.road >= 0) sum_offset += std::abs(p.offset_m), n_offset += 1;
@@ -198,6 +208,7 @@ SessionResult run_session(const SessionOptions& o, Brain& brain, const StepHook&
                         : in_auto_s >= auto_budget_s)
                 break;
         }
+        before = r.mode;
         if (t >= sim.scenario().duration_s) break;
     }
     loop->save(sim.now_ns());  // as the car does when it is switched off
@@ -224,6 +235,8 @@ SessionResult run_session(const SessionOptions& o, Brain& brain, const StepHook&
     }
     res.follow_in_band_pct = n_follow > 0 ? 100.0 * in_band / n_follow : 0;
     res.supervision_flag_pct = n_auto > 0 ? 100.0 * flagged / n_auto : 0;
+    res.takeovers = takeovers;
+    res.flag_recall_pct = takeovers > 0 ? 100.0 * flagged_takeovers / takeovers : 100.0;
     for (auto [values, out] :
          {std::pair{&matches, &res.match_pct}, {&coherences, &res.coherence_pct}}) {
         std::sort(values->begin(), values->end());

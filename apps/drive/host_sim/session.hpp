@@ -72,6 +72,10 @@ struct SessionResult {
     int obstacle_passages = 0;        // obstacles the car came within 1 m of and left behind
     int obstacle_own_passages = 0;    // ... with nobody but the car driving while it was near
     double supervision_flag_pct = 0;  // share of autonomous steps with needs-supervision
+    // Take-overs by the person from the car (each an intervention) and the share of them the
+    // needs-supervision flag preceded within the second before (100 without any).
+    int takeovers = 0;
+    double flag_recall_pct = 100;
     // Percentiles (10, 50, 90) of the self-assessment match and of the chosen mode's coherence
     // over the autonomous steps with a prediction.
     std::array<double, 3> match_pct{}, coherence_pct{};

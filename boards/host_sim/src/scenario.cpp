@@ -214,6 +214,10 @@ Scenario parse(const json& j, const std::string& base_dir) {
     Scenario sc;
     sc.name = j.value("name", std::string("unnamed"));
     sc.description = j.value("description", std::string());
+    sc.kind = j.value("kind", std::string());
+    if (!sc.kind.empty() && sc.kind != "road" && sc.kind != "texture" && sc.kind != "split" &&
+        sc.kind != "obstacle" && sc.kind != "person" && sc.kind != "lighting")
+        fail("kind", "must be road, texture, split, obstacle, person or lighting");
     sc.seed = j.value("seed", 1ULL);
     sc.duration_s = j.value("duration_s", 60.0);
     const json& w = j.at("world");

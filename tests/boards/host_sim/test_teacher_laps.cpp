@@ -1,5 +1,8 @@
 // The teacher alone drives 10 laps of loop and fork with zero off-road time and takes the
 // planned branch every time; on obstacle it never touches a cone; it follows the person.
+#include <algorithm>
+#include <filesystem>
+
 #include "sim_test_util.hpp"
 
 namespace solar::host_sim::test {
@@ -75,6 +78,42 @@ TEST(TeacherLaps, FollowsThePersonWithinTheBand) {
     const Metrics m = d.sim.metrics();
     EXPECT_GT(m.follow_in_band_share, 0.9);
     EXPECT_NEAR(m.mean_follow_distance_m, 1.5, 0.3);
+}
+
+// Every track of the suite loads, is rendered camera-like from its photographs, and the person
+// drives it as its file says: two laps (two minutes following a person) without leaving the
+// road or touching anything, every fork as planned.
+TEST(SuiteTracks, ThePersonDrivesEveryTrackOfTheSuite) {
+    std::vector<std::filesystem::path> tracks;
+    for (const auto& e : std::filesystem::directory_iterator(scenario_dir() + "/suite"))
+        if (e.path().extension() == ".json") tracks.push_back(e.path());
+    std::sort(tracks.begin(), tracks.end());
+    ASSERT_GE(tracks.size(), 12u);
+    for (const auto& path : tracks) {
+        std::string error;
+        const auto sc = load_scenario(path.string(), error);
+        ASSERT_TRUE(sc.has_value()) << error;
+        EXPECT_FALSE(sc->description.empty()) << path;
+        EXPECT_FALSE(sc->kind.empty()) << path;
+        EXPECT_EQ(sc->camera.filter, CameraSpec::Filter::kArea) << path;
+        HostSimBoard::Devices d(*sc, "/tmp", true);
+        const bool follows = sc->teacher.mode == TeacherSpec::Mode::kFollow;
+        while ((follows ? d.sim.now_s() < 120 : d.sim.metrics().laps < 2) && d.sim.now_s() < 300)
+            drive_one_frame(d);
+        const Metrics m = d.sim.metrics();
+        EXPECT_EQ(m.offroad_s, 0.0) << path;
+        EXPECT_EQ(m.collisions, 0) << path;
+        if (!follows) {
+            EXPECT_GE(m.laps, 2) << path;
+        }
+        for (const ForkPassage& f : m.forks) EXPECT_EQ(f.taken, f.planned) << path;
+        if (sc->kind == "split") {
+            EXPECT_GE(m.forks.size(), 2u) << path;
+        }
+        if (follows) {
+            EXPECT_GT(m.follow_in_band_share, 0.8) << path;
+        }
+    }
 }
 
 }  // namespace

@@ -115,6 +115,9 @@ struct Event {
 struct Scenario {
     std::string name;
     std::string description;
+    // What the track tests, for the thresholds a report holds it to: road, texture, split,
+    // obstacle, person, lighting (empty: judged by its name, as the shipped five).
+    std::string kind;
     unsigned long long seed = 1;
     double duration_s = 60;
     RoadNetwork roads;
