@@ -1,4 +1,5 @@
-// solar-bench-sim: simulated steps per second of host_sim, with and without rendering 160x120.
+// solar-bench-sim: simulated steps per second of host_sim, with and without rendering 160x120
+// (camera-like, and the first point-sampled renderer for comparison).
 #include <benchmark/benchmark.h>
 
 #include <solar/host_sim/board.hpp>
@@ -8,18 +9,21 @@ namespace {
 namespace hs = solar::host_sim;
 namespace hal = solar::hal;
 
-hs::Scenario scenario(bool rgb) {
+// The obstacle scenario, rendered camera-like (kArea) unless `point` (the first renderer, which
+// the shipped five still use).
+hs::Scenario scenario(bool rgb, bool point = false) {
     std::string error;
     auto sc = hs::load_scenario(hs::resolve_scenario("obstacle"), error);
     if (!sc) std::abort();
     sc->camera.rgb = rgb;
+    sc->camera.filter = point ? hs::CameraSpec::Filter::kPoint : hs::CameraSpec::Filter::kArea;
     sc->duration_s = 1e6;  // no path log growth limit matters here
     return *sc;
 }
 
 // One step = one camera period: the teacher's sticks to the servos, physics, frame, metrics.
-void run(benchmark::State& state, bool render, bool rgb) {
-    hs::HostSimBoard::Devices d(scenario(rgb), "/tmp", render);
+void run(benchmark::State& state, bool render, bool rgb, bool point = false) {
+    hs::HostSimBoard::Devices d(scenario(rgb, point), "/tmp", render);
     for (auto _ : state) {
         hs::step_manual(d);
         benchmark::DoNotOptimize(d.sim.frame().data());
@@ -35,6 +39,9 @@ void BM_StepRenderLuma160x120(benchmark::State& s) {
 }
 void BM_StepRenderRgb160x120(benchmark::State& s) {
     run(s, true, true);
+}
+void BM_StepRenderRgb160x120PointSampled(benchmark::State& s) {
+    run(s, true, true, true);
 }
 void BM_StepNoRender(benchmark::State& s) {
     run(s, false, false);
@@ -67,6 +74,7 @@ void BM_RenderOnlyRgb160x120OneThread(benchmark::State& state) {
 
 BENCHMARK(BM_StepRenderLuma160x120)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_StepRenderRgb160x120)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_StepRenderRgb160x120PointSampled)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_StepNoRender)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_RenderOnlyLuma160x120)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_RenderOnlyRgb160x120OneThread)->Unit(benchmark::kMicrosecond);
