@@ -27,6 +27,7 @@ if(SOLAR_BUILD_TOOLS AND SOLAR_BOARD STREQUAL "host_sim")
     SOURCES drive/test_drive_alloc.cpp
     LIBS solar_drive_host_sim solar_test_support
     LABELS unit)
+  add_dependencies(test_drive_alloc photos)
   solar_add_gtest(NAME test_drive_log
     SOURCES drive/test_drive_log.cpp
     LIBS solar_drive_host_sim nlohmann_json::nlohmann_json

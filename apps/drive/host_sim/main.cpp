@@ -221,9 +221,14 @@ int main(int argc, char** argv) {
     if (suite) {
         if (!*scenario_opt) scenarios.clear();
         std::vector<std::string> tracks;
-        for (const auto& e :
-             std::filesystem::directory_iterator(solar::host_sim::scenario_dir() + "/suite"))
+        const std::string suite_dir = solar::host_sim::scenario_dir() + "/suite";
+        std::error_code dir_ec;
+        for (const auto& e : std::filesystem::directory_iterator(suite_dir, dir_ec))
             if (e.path().extension() == ".json") tracks.push_back(e.path().string());
+        if (dir_ec || tracks.empty()) {
+            std::cerr << "solar-drive: no suite tracks in " << suite_dir << "\n";
+            return 2;
+        }
         std::sort(tracks.begin(), tracks.end());
         scenarios.insert(scenarios.end(), tracks.begin(), tracks.end());
     }
@@ -255,11 +260,12 @@ int main(int argc, char** argv) {
             dh::SessionOptions o = so;
             o.scenario = name;
             if (k > 0) o.seed = static_cast<unsigned long long>(k);
+            const unsigned long long world_seed = o.seed ? *o.seed : sc->seed;
             const std::string row =
-                seeds > 1 ? fmt::format("{} (seed {})", sc->name, o.seed ? *o.seed : sc->seed)
-                          : sc->name;
+                seeds > 1 ? fmt::format("{} (seed {})", sc->name, world_seed) : sc->name;
             const std::string dir =
-                out + "/" + sc->name + (seeds > 1 ? fmt::format("-seed{}", k) : std::string());
+                out + "/" + sc->name +
+                (seeds > 1 ? fmt::format("-seed{}", world_seed) : std::string());
             o.storage_dir = dir + "/storage";
             std::filesystem::create_directories(o.storage_dir, ec);
             if (record) o.record = dir + "/drive";
@@ -286,7 +292,7 @@ int main(int argc, char** argv) {
                         1600, 300)))
                 return 2;
             json j = to_json(r, th, sc->kind, so.laps);
-            if (seeds > 1) j["seed"] = o.seed ? *o.seed : sc->seed;
+            if (seeds > 1) j["seed"] = world_seed;
             if (!sc->kind.empty()) j["kind"] = sc->kind;
             report["scenarios"][row] = j;
             for (const auto& [what, ok] : checks(r, th, sc->kind, so.laps)) all_met = all_met && ok;

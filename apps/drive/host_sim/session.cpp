@@ -174,7 +174,9 @@ SessionResult run_session(const SessionOptions& o, Brain& brain, const StepHook&
             if (r.predicted) matches.push_back(r.match), coherences.push_back(r.coherence);
             flagged += r.needs_supervision ? 1 : 0;
             const bool was_auto = before == Mode::kAutoFull || before == Mode::kAutoSteer;
-            if (was_auto && r.needs_supervision) flag_up_s = t;
+            // The flag counts while the car still drives, not on the take-over's own step.
+            const bool still_auto = r.mode == Mode::kAutoFull || r.mode == Mode::kAutoSteer;
+            if (was_auto && still_auto && r.needs_supervision) flag_up_s = t;
             if (was_auto && r.mode == Mode::kOverride) {  // the person takes over
                 ++takeovers;
                 if (t - flag_up_s <= 1.0) ++flagged_takeovers;

@@ -324,11 +324,18 @@ Ground::Ground(const Scenario& sc, double res_m) : res_(res_m) {
         for (const auto& p : sc.person->path) grow(p[0], p[1]);
     const double margin = 8.0;
     x0_ = xmin - margin, y0_ = ymin - margin, y1_ = ymax + margin;
-    const int cols = static_cast<int>(std::ceil((xmax + margin - x0_) / res_));
-    const int rows = static_cast<int>(std::ceil((y1_ - y0_) / res_));
+    int cols = static_cast<int>(std::ceil((xmax + margin - x0_) / res_));
+    int rows = static_cast<int>(std::ceil((y1_ - y0_) / res_));
+    const bool point = sc.camera.filter == CameraSpec::Filter::kPoint;
+    if (!point) {
+        // Sides a multiple of 2^kCompLevels: each level of the composition map exactly half the
+        // one before, so one scale maps world to every level (the extra cells are verge).
+        constexpr int kAlign = 1 << kCompLevels;
+        cols = (cols + kAlign - 1) / kAlign * kAlign;
+        rows = (rows + kAlign - 1) / kAlign * kAlign;
+    }
 
     // Road mask, anti-aliased; each road at its own width.
-    const bool point = sc.camera.filter == CameraSpec::Filter::kPoint;
     mask_ = cv::Mat::zeros(rows, cols, CV_8UC1);
     for (const Road& r : sc.roads.roads) {
         std::vector<cv::Point> pts;
@@ -382,9 +389,11 @@ Ground::Ground(const Scenario& sc, double res_m) : res_(res_m) {
     cv::Mat comp;
     cv::merge(std::vector<cv::Mat>{mask_, band, patch_cover, patch_id}, comp);
     comp_.push_back(comp);
-    while (comp_.back().cols > 1 && comp_.back().rows > 1) {
+    // Exact halvings only (the point-sampled map, not aligned, keeps level 0 alone).
+    while (comp_.back().cols % 2 == 0 && comp_.back().rows % 2 == 0 &&
+           static_cast<int>(comp_.size()) <= kCompLevels) {
         const cv::Mat& prev = comp_.back();
-        const cv::Size half{std::max(1, prev.cols / 2), std::max(1, prev.rows / 2)};
+        const cv::Size half{prev.cols / 2, prev.rows / 2};
         cv::Mat next, ids;
         cv::resize(prev, next, half, 0, 0, cv::INTER_AREA);
         cv::resize(prev, ids, half, 0, 0, cv::INTER_NEAREST);  // an index is not averaged

@@ -17,7 +17,7 @@ Pose2 start_pose(const Scenario& sc) {
 Simulation::Simulation(Scenario sc, bool render_frames)
     : sc_(std::move(sc)),
       ground_(std::make_unique<Ground>(sc_)),
-      renderer_(sc_.camera),
+      renderer_(sc_.camera, render_frames),  // a helper thread only for one that renders
       car_(sc_.car, start_pose(sc_)),
       teacher_(sc_, car_, sc_.seed * 31 + 7),
       tracker_(sc_.roads, car_.state().pose.x_m, car_.state().pose.y_m),

@@ -16,9 +16,9 @@
 namespace solar::drive::test {
 namespace {
 
-TEST(DriveLoopAlloc, NoAllocationOverTenThousandSteps) {
+void no_allocation_over_ten_thousand_steps(const std::string& scenario) {
     // Handed over early (20 s of teaching), so the safety driver overrides now and then.
-    HarshCar car("loop", {}, 20);
+    HarshCar car(scenario, {}, 20);
     const std::string dir = temp_dir("alloc");
     log::Writer rec;
     const auto& cam = car.dev->sim.scenario().camera;
@@ -74,6 +74,15 @@ TEST(DriveLoopAlloc, NoAllocationOverTenThousandSteps) {
     EXPECT_GT(car.loop->counters().reinforcements, 10u);
     EXPECT_GT(rec.bytes(), 1'000'000u);
     rec.close();
+}
+
+TEST(DriveLoopAlloc, NoAllocationOverTenThousandSteps) {
+    no_allocation_over_ten_thousand_steps("loop");  // the point-sampled renderer
+}
+
+// The camera-like renderer and its helper thread, on photographs: no heap per frame either.
+TEST(DriveLoopAlloc, NoAllocationOverTenThousandStepsWithTheCameraLikeRenderer) {
+    no_allocation_over_ten_thousand_steps("suite/s_bends");
 }
 
 // Kept where the optimiser cannot prove an allocation unused and drop it.

@@ -141,7 +141,8 @@ TEST_F(PhotoGround, AFlatGroundLooksLikeItsPhotographAtEveryDistance) {
         ours = ours.rowRange(top_row, c.height).clone();
         const cv::Mat ref = reference(c, cam, top_row, 8, cv::INTER_AREA);
         const Bands b = compare(c, ours, ref, top_row);
-        // What a point-sampling renderer shows: the same warp, one sample per pixel.
+        // What a point-sampling renderer shows: the same warp, one sample per pixel (OpenCV's
+        // INTER_NEAREST at the camera's resolution).
         const Bands point =
             compare(c, reference(c, cam, top_row, 1, cv::INTER_NEAREST), ref, top_row);
         std::printf(
@@ -149,10 +150,11 @@ TEST_F(PhotoGround, AFlatGroundLooksLikeItsPhotographAtEveryDistance) {
             " (point sampling: %.1f %.1f %.1f)\n",
             cam.x_m, cam.y_m, cam.heading_rad, b.near_db, b.mid_db, b.far_db, point.near_db,
             point.mid_db, point.far_db);
-        EXPECT_GE(b.near_db, 25.0);
-        EXPECT_GE(b.mid_db, 25.0);
-        EXPECT_GE(b.far_db, 25.0);
-        EXPECT_GT(b.far_db, point.far_db + 3);  // no aliasing far away
+        // Measured 37.9-38.5 / 29.3-29.6 / 26.6-27.3 dB (boards/host_sim/README.md).
+        EXPECT_GE(b.near_db, 37.0);
+        EXPECT_GE(b.mid_db, 28.5);
+        EXPECT_GE(b.far_db, 26.0);
+        EXPECT_GT(b.far_db, point.far_db + 10);  // no aliasing far away
     }
 }
 

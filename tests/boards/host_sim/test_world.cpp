@@ -160,7 +160,7 @@ TEST(HostSimGround, AnImageCanBeTheGroundTexture) {
                                       R"(","image_m_per_px":0.1},"roads":[{"id":"r","start":[0,0,0],
         "segments":[["straight",2]]}]}})");
     const Ground g(sc);
-    const int dark = g.sample_luma(3.05, 3.05, false), bright = g.sample_luma(3.15, 3.05, false);
+    const int dark = g.sample_luma(3.05, 3.05), bright = g.sample_luma(3.15, 3.05);
     EXPECT_NE(dark, bright);
     EXPECT_TRUE((dark < 20 && bright > 230) || (dark > 230 && bright < 20))
         << dark << " " << bright;

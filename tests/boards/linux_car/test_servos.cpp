@@ -35,11 +35,15 @@ struct SysfsTree {
         std::ofstream(root / rel) << text;
     }
     // What the kernel makes when a channel is exported.
+    // As the kernel does, the channel's directory appears with its attributes in it (built
+    // aside, then renamed into place: a reader never sees the directory without them).
     void make_channel(int ch) const {
         const std::string d = "pwmchip0/pwm" + std::to_string(ch);
-        fs::create_directories(root / d);
+        const std::string tmp = "pwmchip0/.building-pwm" + std::to_string(ch);
+        fs::create_directories(root / tmp);
         for (const char* f : {"enable", "period", "duty_cycle", "polarity"})
-            put(d + "/" + f, "0\n");
+            put(tmp + "/" + f, "0\n");
+        fs::rename(root / tmp, root / d);
     }
     [[nodiscard]] std::string get(const std::string& rel) const {
         std::ifstream f(root / rel);

@@ -43,6 +43,7 @@ class Ground {
 public:
     explicit Ground(const Scenario& sc, double res_m = 0.02);
     static constexpr int kMaxMaterials = 8;  // road, verge and up to six patch materials
+    static constexpr int kCompLevels = 6;    // composition map levels below 2 cm: 4 .. 128 cm
 
     static constexpr int kMaxSubLines = 4;
 
