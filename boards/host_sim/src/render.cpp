@@ -6,7 +6,6 @@
 #include <atomic>
 #include <cmath>
 #include <cstring>
-#include <functional>
 #include <thread>
 #if defined(__SSE2__)
 #include <emmintrin.h>
@@ -220,20 +219,18 @@ using V4u8 = std::uint8_t __attribute__((vector_size(4)));
 // A texel's four bytes as four floats.
 [[gnu::always_inline]] inline V4 texel4(const Texels& m, int x, int y) {
     const std::uint8_t* p = m.data + static_cast<std::size_t>(y) * m.stride;
-    {
-        std::int32_t b = 0;
-        std::memcpy(&b, p + 4 * static_cast<std::size_t>(x), 4);
+    std::int32_t b = 0;
+    std::memcpy(&b, p + 4 * static_cast<std::size_t>(x), 4);
 #if defined(__SSE2__)
-        // Four bytes to four floats in four instructions (the generic conversion is scalar).
-        const __m128i zero = _mm_setzero_si128();
-        const __m128i w = _mm_unpacklo_epi16(_mm_unpacklo_epi8(_mm_cvtsi32_si128(b), zero), zero);
-        return static_cast<V4>(_mm_cvtepi32_ps(w));
+    // Four bytes to four floats in four instructions (the generic conversion is scalar).
+    const __m128i zero = _mm_setzero_si128();
+    const __m128i w = _mm_unpacklo_epi16(_mm_unpacklo_epi8(_mm_cvtsi32_si128(b), zero), zero);
+    return static_cast<V4>(_mm_cvtepi32_ps(w));
 #else
-        V4u8 v;
-        std::memcpy(&v, &b, 4);
-        return __builtin_convertvector(v, V4);
+    V4u8 v;
+    std::memcpy(&v, &b, 4);
+    return __builtin_convertvector(v, V4);
 #endif
-    }
 }
 
 // Bilinear sample of a level at 16.16 fixed-point texel coordinates (texel centres at i + 0.5).
@@ -731,8 +728,7 @@ inline void put_pixel(std::uint8_t* o, bool rgb, const T* bgr, T luma, Noise& no
 struct Renderer::Helper {
     std::atomic<std::uint64_t> requested{0}, done{0};
     std::atomic<bool> stop{false};
-    std::function<void()> job;  // set once; reads the frame's arguments from `frame`
-    struct Frame {
+    struct Frame {  // this frame's arguments, written before `requested` moves
         const Ground* ground = nullptr;
         Pose2 cam;
         const LightState* light = nullptr;
@@ -743,17 +739,14 @@ struct Renderer::Helper {
     std::thread thread;
 
     explicit Helper(const Renderer& r) {
-        job = [this, &r] {
-            r.render_rows(*frame.ground, frame.cam, *frame.light, frame.noise_seed, frame.rgb,
-                          frame.out, r.split_row_, r.h_, r.helper_acc_);
-        };
-        thread = std::thread([this] {
+        thread = std::thread([this, &r] {
             std::uint64_t seen = 0;
             for (;;) {
                 requested.wait(seen);
                 if (stop.load()) return;
                 seen = requested.load();
-                job();
+                r.render_rows(*frame.ground, frame.cam, *frame.light, frame.noise_seed, frame.rgb,
+                              frame.out, r.split_row_, r.h_, r.helper_acc_);
                 done.store(seen);
                 done.notify_one();
             }

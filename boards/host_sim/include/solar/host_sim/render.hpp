@@ -115,7 +115,7 @@ public:
     ~Renderer();
     Renderer(const Renderer&) = delete;
     Renderer& operator=(const Renderer&) = delete;
-    static constexpr int kMaxSubRows = 4;
+    static constexpr int kMaxSubRows = Ground::kMaxSubLines;
 
     [[nodiscard]] int width() const { return w_; }
     [[nodiscard]] int height() const { return h_; }
