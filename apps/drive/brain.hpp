@@ -17,14 +17,15 @@
 
 namespace solar::drive {
 
-// The model file: a 24-byte header ("SDRV", u16 version 2, u16 0, u32 steering model bytes,
-// u32 throttle model bytes, u32 regression bytes, u32 0), then the steering and the throttle
-// model (core/learn model format) and the local regressions (regression_io.hpp), each with its
-// own CRC-32. Version 1 (a 16-byte header without the regressions' size, and no regressions)
-// is still read: the regressions then start empty.
+// The model file: a 24-byte header ("SDRV", u16 version 3, u16 0, u32 steering model bytes,
+// u32 throttle model bytes, u32 regression bytes, u32 familiarity bytes), then the steering and
+// the throttle model (core/learn model format), the local regressions (regression_io.hpp) and
+// the self-assessment's familiarity (familiarity_io.hpp), each with its own CRC-32. Older
+// versions are still read: version 2 (the last u32 0, no familiarity: it starts empty) and
+// version 1 (a 16-byte header, no regressions either).
 inline constexpr std::string_view kModelName = "drive.model";
 inline constexpr std::array<char, 4> kPairMagic{'S', 'D', 'R', 'V'};
-inline constexpr std::uint16_t kPairVersion = 2;
+inline constexpr std::uint16_t kPairVersion = 3;
 inline constexpr std::size_t kPairHeaderBytes = 24;
 inline constexpr std::size_t kPairHeaderBytesV1 = 16;
 
@@ -36,13 +37,15 @@ struct Brain {
     static constexpr std::size_t kRegressionBytes =
         learn::regression_bytes<config::kSteerChannels, config::Features::kRegressors,
                                 config::Scalar>();
+    static constexpr std::size_t kFamiliarityBytes = learn::familiarity_bytes<config::Scalar>();
     static constexpr std::size_t kBufferBytes =
-        kPairHeaderBytes + kSteerBytes + kThrottleBytes + kRegressionBytes;
+        kPairHeaderBytes + kSteerBytes + kThrottleBytes + kRegressionBytes + kFamiliarityBytes;
 
     config::Features features;
     config::SteerLearner steer;
     config::ThrottleLearner throttle;
     config::SteerRegression regression{config::regression_params()};
+    learn::Familiarity<config::Scalar> familiarity{config::familiarity_params()};
     learn::ModelScratch<config::kInputs, config::kSteerChannels, config::Scalar> steer_scratch;
     learn::ModelScratch<config::kInputs, config::kThrottleChannels, config::Scalar>
         throttle_scratch;
@@ -54,6 +57,7 @@ struct Brain {
         steer.reset(config::learner_params());
         throttle.reset(config::throttle_params());
         regression.reset();
+        familiarity.reset();
     }
 };
 
@@ -74,6 +78,9 @@ struct PairReport {
     // (kOk and false), or why the file was refused because of them.
     learn::LoadError regression_error = learn::LoadError::kOk;
     bool regression_loaded = false;
+    // The familiarity likewise (absent from version 1 and 2 files: it starts empty).
+    learn::LoadError familiarity_error = learn::LoadError::kOk;
+    bool familiarity_loaded = false;
     // False when the file under kModelName could not be read or, refused, not be put aside:
     // saving would overwrite it, so the car must not save.
     bool may_save = true;
@@ -94,12 +101,12 @@ struct PairReport {
 }
 
 // The parts of a model file, or why it is not one (kTruncated, kBadMagic, kBadVersion). The
-// parts themselves are checked by learn::load_model and learn::load_regression. `regression`
-// is empty in a version-1 file.
+// parts themselves are checked by learn::load_model, load_regression and load_familiarity.
+// `regression` is empty in a version-1 file, `familiarity` in versions 1 and 2.
 struct PairParts {
     learn::LoadError error = learn::LoadError::kOk;
     std::uint16_t version = 0;
-    std::span<const std::byte> steer, throttle, regression;
+    std::span<const std::byte> steer, throttle, regression, familiarity;
 };
 [[nodiscard]] inline PairParts split_models(std::span<const std::byte> file) noexcept {
     PairParts p;
@@ -111,11 +118,11 @@ struct PairParts {
         p.error = learn::LoadError::kBadMagic;
         return p;
     }
-    std::uint32_t ns = 0, nt = 0, nr = 0;
+    std::uint32_t ns = 0, nt = 0, nr = 0, nf = 0;
     std::memcpy(&p.version, file.data() + 4, 2);
     std::memcpy(&ns, file.data() + 8, 4);
     std::memcpy(&nt, file.data() + 12, 4);
-    if (p.version != 1 && p.version != kPairVersion) {
+    if (p.version < 1 || p.version > kPairVersion) {
         p.error = learn::LoadError::kBadVersion;
         return p;
     }
@@ -124,15 +131,17 @@ struct PairParts {
         p.error = learn::LoadError::kTruncated;
         return p;
     }
-    if (p.version != 1) std::memcpy(&nr, file.data() + 16, 4);
-    if (ns > file.size() || nt > file.size() || nr > file.size() ||
-        header + std::size_t{ns} + nt + nr != file.size()) {
+    if (p.version >= 2) std::memcpy(&nr, file.data() + 16, 4);
+    if (p.version >= 3) std::memcpy(&nf, file.data() + 20, 4);
+    if (ns > file.size() || nt > file.size() || nr > file.size() || nf > file.size() ||
+        header + std::size_t{ns} + nt + nr + nf != file.size()) {
         p.error = learn::LoadError::kTruncated;
         return p;
     }
     p.steer = file.subspan(header, ns);
     p.throttle = file.subspan(header + ns, nt);
     p.regression = file.subspan(header + ns + nt, nr);
+    p.familiarity = file.subspan(header + ns + nt + nr, nf);
     return p;
 }
 
@@ -173,13 +182,18 @@ PairReport load_models(S& storage, std::string_view name, Brain& b) noexcept {
                 r.regression_error = learn::load_regression(b.regression, parts.regression);
                 r.regression_loaded = r.regression_error == learn::LoadError::kOk;
             }
+            if (!parts.familiarity.empty()) {
+                r.familiarity_error = learn::load_familiarity(b.familiarity, parts.familiarity);
+                r.familiarity_loaded = r.familiarity_error == learn::LoadError::kOk;
+            }
         }
         if (steer_error == learn::LoadError::kOk && throttle_error == learn::LoadError::kOk &&
-            r.regression_error == learn::LoadError::kOk) {
+            r.regression_error == learn::LoadError::kOk &&
+            r.familiarity_error == learn::LoadError::kOk) {
             r.steer.state = r.throttle.state = ModelState::kLoaded;
             return r;
         }
-        r.regression_loaded = false;
+        r.regression_loaded = r.familiarity_loaded = false;
         b.reset();  // one of them may have loaded: a pair or nothing
     } else if (st == hal::Status::kOverflow) {
         b.reset();
@@ -210,8 +224,8 @@ PairReport load_models(S& storage, std::string_view name, Brain& b) noexcept {
     return r;
 }
 
-// Writes the model file (both models and the regressions) into the brain's buffer: the
-// snapshot a background write carries. Returns its size (0 if it does not fit).
+// Writes the model file (both models, the regressions and the familiarity) into the brain's
+// buffer: the snapshot a background write carries. Returns its size (0 if it does not fit).
 inline std::size_t serialise_models(Brain& b) noexcept {
     const std::span<std::byte> out(b.buffer);
     const std::size_t ns = learn::save_model(b.steer, out.subspan(kPairHeaderBytes));
@@ -221,15 +235,19 @@ inline std::size_t serialise_models(Brain& b) noexcept {
     const std::size_t nr =
         learn::save_regression(b.regression, out.subspan(kPairHeaderBytes + ns + nt));
     if (nr == 0) return 0;
+    const std::size_t nf =
+        learn::save_familiarity(b.familiarity, out.subspan(kPairHeaderBytes + ns + nt + nr));
+    if (nf == 0) return 0;
     std::memset(out.data(), 0, kPairHeaderBytes);
     std::memcpy(out.data(), kPairMagic.data(), 4);
     std::memcpy(out.data() + 4, &kPairVersion, 2);
     const auto ns32 = static_cast<std::uint32_t>(ns), nt32 = static_cast<std::uint32_t>(nt),
-               nr32 = static_cast<std::uint32_t>(nr);
+               nr32 = static_cast<std::uint32_t>(nr), nf32 = static_cast<std::uint32_t>(nf);
     std::memcpy(out.data() + 8, &ns32, 4);
     std::memcpy(out.data() + 12, &nt32, 4);
     std::memcpy(out.data() + 16, &nr32, 4);
-    return kPairHeaderBytes + ns + nt + nr;
+    std::memcpy(out.data() + 20, &nf32, 4);
+    return kPairHeaderBytes + ns + nt + nr + nf;
 }
 
 }  // namespace solar::drive

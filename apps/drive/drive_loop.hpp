@@ -83,8 +83,12 @@ struct StepRecord {
     can::RoutePrior route = can::RoutePrior::kNone;
     bool needs_supervision = false;
     bool self_reinforced = false;  // the car's own steering was learned from (Settings)
-    bool lost = false;             // in a run of frames with match < match_low or no prediction
-    bool saved = false;            // a save of the models completed in this step
+    bool lost = false;             // in a run of frames with match < match_lost or no prediction
+    // The self-assessment's thresholds on this step (learn::Familiarity): relative to the
+    // taught views once there were enough of them, otherwise the learner's absolute ones.
+    float match_flag = 0, match_lost = 0, coherence_flag = 0;
+    bool familiarity_relative = false;
+    bool saved = false;  // a save of the models completed in this step
 };
 
 struct LoopCounters {
@@ -99,6 +103,8 @@ struct BootReport {
     ModelReport steer, throttle;
     learn::LoadError regression_error = learn::LoadError::kOk;  // as PairReport
     bool regression_loaded = false;
+    learn::LoadError familiarity_error = learn::LoadError::kOk;
+    bool familiarity_loaded = false;
     bool may_save = true;      // false: the model file could not be read or put aside
     std::string_view refused;  // why the car will not arm (a bad configuration); empty: it may
     [[nodiscard]] bool ok() const noexcept { return refused.empty(); }
@@ -147,6 +153,8 @@ public:
         r.throttle = models.throttle;
         r.regression_error = models.regression_error;
         r.regression_loaded = models.regression_loaded;
+        r.familiarity_error = models.familiarity_error;
+        r.familiarity_loaded = models.familiarity_loaded;
         r.may_save = may_save_ = models.may_save;
         last_frame_ns_ = d_.clock.now_ns();  // the camera's silence is counted from boot
         last_save_ns_ = last_frame_ns_;
@@ -417,8 +425,13 @@ private:
 
     void update_confidence(StepRecord& r, bool features_ok, hal::StampNs now_ns) noexcept {
         const learn::Params& p = b_.steer.params();
-        const bool unrecognised = !r.predicted || r.match < static_cast<float>(p.match_low);
-        const bool unsure = unrecognised || r.coherence < static_cast<float>(p.coherence_low);
+        const auto th = b_.familiarity.thresholds(static_cast<float>(p.match_low),
+                                                  static_cast<float>(p.coherence_low));
+        r.match_flag = th.match_flag, r.match_lost = th.match_lost;
+        r.coherence_flag = th.coherence_flag, r.familiarity_relative = th.relative;
+        const bool unrecognised = !r.predicted || r.match < th.match_lost;
+        const bool unsure =
+            unrecognised || r.match < th.match_flag || r.coherence < th.coherence_flag;
         if (unsure) {
             ++unsure_run_, sure_run_ = 0;
             if (unsure_run_ >= s_.low_confidence_frames) needs_supervision_ = true;
@@ -529,6 +542,11 @@ private:
             return;
         }
         b_.regression.train(b_.features.thumb, target, u);
+        // Frames the person drives by choice (not the take-overs, which are the unfamiliar
+        // ones) say how familiar a taught view looks, once the learner knows something.
+        if (r.predicted && r.mode == Mode::kTeach &&
+            b_.steer.samples() > b_.familiarity.params().min_lessons)
+            b_.familiarity.add(r.match, r.coherence);
         ++counters_.lessons;
         r.lesson = true;
         dirty_ = true;

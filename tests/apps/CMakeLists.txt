@@ -19,6 +19,7 @@ if(SOLAR_BUILD_TOOLS AND SOLAR_BOARD STREQUAL "host_sim")
     SOURCES drive/test_drive_loop.cpp
     LIBS solar_drive_host_sim
     LABELS unit)
+  add_dependencies(test_drive_loop photos)
   solar_add_gtest(NAME test_drive_safety
     SOURCES drive/test_safety.cpp
     LIBS solar_drive_host_sim
@@ -42,4 +43,5 @@ if(SOLAR_BUILD_TOOLS AND SOLAR_BOARD STREQUAL "host_sim")
     SOURCES drive/test_closed_loop.cpp
     LIBS solar_drive_host_sim
     LABELS sim)
+  add_dependencies(test_drive_closed_loop photos)
 endif()

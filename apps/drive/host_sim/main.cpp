@@ -115,6 +115,7 @@ json to_json(const dh::SessionResult& r, const Thresholds& t, const std::string&
                {{"model_file", std::string(to_string(r.boot.steer.state))},
                 {"may_save", r.boot.may_save},
                 {"regressions_loaded", r.boot.regression_loaded},
+                {"familiarity_loaded", r.boot.familiarity_loaded},
                 {"failsafe_steps", r.failsafe_steps},
                 {"saves_blocked", r.counters.saves_blocked},
                 {"save_failures", r.counters.save_failures},
@@ -162,6 +163,24 @@ cv::Mat steering_plot(const dh::SessionResult& r) {
                       -1.05,
                       1.05};
     return plot::render({panel}, 1400, 460);
+}
+
+// The per-step trace as CSV (every frame: pose, mode, steering, the modes, self-assessment).
+bool write_trace_csv(const std::string& path, const dh::SessionResult& r) {
+    std::ofstream f(path);
+    f << "t_s,x_m,y_m,mode,out_steer,stick_steer,n_modes,chosen";
+    for (int m = 0; m < drive::config::kModes; ++m) f << ",mode" << m << "_steer";
+    f << ",needs_supervision,match,coherence,evidence,match_flag,match_lost,coherence_flag\n";
+    for (const dh::TracePoint& p : r.trace) {
+        f << fmt::format("{:.3f},{:.3f},{:.3f},{},{:.4f},{:.4f},{},{}", p.t_s, p.pose.x_m,
+                         p.pose.y_m, drive::to_string(p.mode), p.out_steer, p.stick_steer,
+                         p.n_modes, p.chosen);
+        for (const float v : p.mode_steer) f << fmt::format(",{:.4f}", v);
+        f << fmt::format(",{},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f}\n",
+                         p.needs_supervision ? 1 : 0, p.match, p.coherence, p.evidence,
+                         p.match_flag, p.match_lost, p.coherence_flag);
+    }
+    return static_cast<bool>(f);
 }
 
 }  // namespace
@@ -289,7 +308,8 @@ int main(int argc, char** argv) {
                         r.linkage,
                         fmt::format("steering linkage: {} channels (rows) x {} inputs (columns)",
                                     r.linkage.rows, r.linkage.cols),
-                        1600, 300)))
+                        1600, 300)) ||
+                !write_trace_csv(dir + "/trace.csv", r))
                 return 2;
             json j = to_json(r, th, sc->kind, so.laps);
             if (seeds > 1) j["seed"] = world_seed;
@@ -335,7 +355,9 @@ int main(int argc, char** argv) {
               "autonomous part. Machine: {}.\n\n",
               so.teach_s, so.laps, person_s, report["machine"].get<std::string>())
        << table << "\nPer scenario: `path.png` (top-down, coloured by mode), `steering.png` "
-       << "(steering over time with the chosen mode), `linkage.png` (the steering linkage).\n";
+       << "(steering over time with the chosen mode), `linkage.png` (the steering linkage), "
+          "`trace.csv` (every step: pose, mode, "
+       << "steering, the decoded modes, match, coherence and their thresholds).\n";
     if (json_out) {
         std::cout << report.dump() << "\n";
     } else {

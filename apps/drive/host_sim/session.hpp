@@ -49,6 +49,7 @@ struct TracePoint {
     std::array<float, config::kModes> mode_steer{};
     bool needs_supervision = false;
     float match = 0, coherence = 0, evidence = 0;
+    float match_flag = 0, match_lost = 0, coherence_flag = 0;  // the thresholds on this step
 };
 
 struct SessionResult {

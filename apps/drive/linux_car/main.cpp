@@ -95,8 +95,9 @@ int main(int argc, char** argv) {
                     g_cfg.watchdog_device.c_str());
     const drive::BootReport boot = loop.boot();
     std::printf(
-        "solar-drive: model %s (regressions %s), %s\n", drive::to_string(boot.steer.state).data(),
-        boot.regression_loaded ? "loaded" : "empty", boot.ok() ? "may arm" : "REFUSES TO ARM");
+        "solar-drive: model %s (regressions %s, familiarity %s), %s\n",
+        drive::to_string(boot.steer.state).data(), boot.regression_loaded ? "loaded" : "empty",
+        boot.familiarity_loaded ? "loaded" : "empty", boot.ok() ? "may arm" : "REFUSES TO ARM");
     if (!boot.ok())
         std::printf("solar-drive: refused: %.*s\n", static_cast<int>(boot.refused.size()),
                     boot.refused.data());

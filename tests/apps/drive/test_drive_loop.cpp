@@ -464,6 +464,62 @@ TEST(DriveLoop, AVersionOneModelFileStillLoadsWithEmptyRegressions) {
     EXPECT_EQ(brain().regression.channel_weight(config::kSteerChannels / 2), 0.f);
 }
 
+TEST(DriveLoop, AVersionTwoModelFileStillLoadsWithEmptyFamiliarity) {
+    // A file from before the familiarity was saved: version 2, its last header word 0.
+    const std::string dir = taught_storage("v2", 25);
+    std::vector<char> v3;
+    {
+        std::ifstream f(dir + "/drive.model", std::ios::binary);
+        v3.assign(std::istreambuf_iterator<char>(f), {});
+    }
+    ASSERT_EQ(v3.size(), Brain::kBufferBytes);
+    std::vector<char> v2(v3.begin(),
+                         v3.end() - static_cast<std::ptrdiff_t>(Brain::kFamiliarityBytes));
+    v2[4] = 2;
+    std::fill(v2.begin() + 20, v2.begin() + 24, '\0');
+    {
+        std::ofstream f(dir + "/drive.model", std::ios::binary | std::ios::trunc);
+        f.write(v2.data(), static_cast<std::streamsize>(v2.size()));
+    }
+    Car car("loop", 1e9, 120, {}, dir);
+    EXPECT_EQ(car.boot.steer.state, ModelState::kLoaded);
+    EXPECT_TRUE(car.boot.regression_loaded);
+    EXPECT_FALSE(car.boot.familiarity_loaded);
+    EXPECT_EQ(brain().familiarity.lessons(), 0u);
+    const StepRecord r = car.step();
+    EXPECT_FALSE(r.familiarity_relative);  // the absolute thresholds, until it is taught again
+    EXPECT_EQ(r.match_lost, static_cast<float>(config::learner_params().match_low));
+}
+
+TEST(DriveLoop, TheSelfAssessmentsReferenceSurvivesAReboot) {
+    // Taught 25 s on photographed rock among grass, whose taught views match the learner's
+    // expectation worse than match_low: the thresholds are this road's own, lower ones, and the
+    // rebooted car judges by them too, so it drives on instead of standing in failsafe.
+    const std::string dir = temp_dir("familiarity");
+    const std::string track = "suite/lighting_photo";
+    {
+        Car car(track, 1e9, 120, {}, dir);
+        car.run_until(25);
+        car.dev->can.inject(can::pack(can::Command{can::ArmRequest::kDisarm}));
+        ASSERT_TRUE(car.step().saved);
+    }
+    const auto match_low = static_cast<float>(config::learner_params().match_low);
+    Car car(track, 0.5, 120, {}, dir);
+    ASSERT_TRUE(car.boot.familiarity_loaded);
+    EXPECT_GT(brain().familiarity.lessons(), 300u);
+    int autonomous = 0, failsafe = 0;
+    while (car.dev->sim.now_s() < 20) {
+        const StepRecord r = car.step();
+        ASSERT_TRUE(r.familiarity_relative) << r.stamp_ns;
+        EXPECT_LT(r.match_flag, match_low) << r.stamp_ns;
+        EXPECT_LT(r.match_lost, r.match_flag) << r.stamp_ns;
+        autonomous += r.mode == Mode::kAutoFull ? 1 : 0;
+        failsafe += r.mode == Mode::kFailsafe ? 1 : 0;
+    }
+    EXPECT_EQ(failsafe, 0);
+    EXPECT_GT(autonomous, 500);
+}
+
 TEST(DriveLoop, ACorruptRegressionRefusesTheWholeFile) {
     const std::string dir = taught_storage("regression-corrupt", 10);
     {

@@ -117,12 +117,17 @@ TEST(Safety, ALostCarFailsafesWithinItsBound) {
     }
     HarshCar car(unfamiliar, {}, 0.5, dir);
     ASSERT_EQ(car.boot.steer.state, ModelState::kLoaded);
-    // Lost: the self-assessment does not recognise the view (match below match_low) or there
-    // is nothing to steer by; an episode ends after confident_frames recognised frames; steps
-    // without a frame count neither way. The clock runs while the learner steers.
+    // Lost: the self-assessment does not recognise the view (match below the lost threshold,
+    // relative to the taught views: the model carries enough of them) or there is nothing to
+    // steer by; an episode ends after confident_frames recognised frames; steps without a
+    // frame count neither way. The clock runs while the learner steers.
     const hal::StampNs bound = car.settings.safety.lost_timeout_ns;
     const hal::StampNs step = car.settings.safety.frame_period_ns;
-    const auto match_low = static_cast<float>(brain().steer.params().match_low);
+    const auto th =
+        brain().familiarity.thresholds(static_cast<float>(brain().steer.params().match_low),
+                                       static_cast<float>(brain().steer.params().coherence_low));
+    ASSERT_TRUE(th.relative);
+    ASSERT_TRUE(car.boot.familiarity_loaded);
     hal::StampNs lost_since = -1, steering_since = -1;
     int recognised = 0, cautious = 0, failsafes = 0;
     Mode before = Mode::kDisarmed;
@@ -141,7 +146,8 @@ TEST(Safety, ALostCarFailsafesWithinItsBound) {
             // Driving on although lost for longer than the bound and a step: a failure.
             EXPECT_LE(lost_for, bound + step) << "lost and still driving";
         }
-        const bool unrecognised = !r.predicted || r.match < match_low;
+        EXPECT_TRUE(r.familiarity_relative);
+        const bool unrecognised = !r.predicted || r.match < r.match_lost;
         if (!r.have_frame) {
             // neither
         } else if (unrecognised) {
