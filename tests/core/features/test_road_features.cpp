@@ -180,6 +180,23 @@ TEST(RoadFeatures, ChromaFromALumaCameraSaysNothing) {
         EXPECT_EQ(f.excess_green[i], 0.f);
         EXPECT_EQ(f.red_blue[i], 0.f);
     }
+    // ... so the regressions' thumbnail is its luma (excess green would be the same
+    // everywhere): the mean of each 2 x 2 cells, over 0..255.
+    using F = solar::features::RoadFeatures<32, 16, 7, false, true>;
+    for (int ty = 0; ty < F::kThumbH; ++ty)
+        for (int tx = 0; tx < F::kThumbW; ++tx) {
+            const auto at = [&](int x, int y) {
+                return f.grid[static_cast<std::size_t>(y * 32 + x)];
+            };
+            const float m = (at(2 * tx, 2 * ty) + at(2 * tx + 1, 2 * ty) + at(2 * tx, 2 * ty + 1) +
+                             at(2 * tx + 1, 2 * ty + 1)) /
+                            4.f;
+            EXPECT_NEAR(f.thumb(ty * F::kThumbW + tx), m / 255.f, 1e-5);
+        }
+    float lo = 1, hi = 0;
+    for (int i = 0; i + 1 < F::kRegressors; ++i)
+        lo = std::min(lo, f.thumb(i)), hi = std::max(hi, f.thumb(i));
+    EXPECT_GT(hi - lo, 0.05f);  // it varies with the picture
 }
 
 // A V4L2 camera's YUYV frame gives the features of the same picture in RGB: grey road (Y 100,

@@ -205,7 +205,8 @@ struct Chroma {
 //   first, so a brighter or darker scene (sun, cloud, exposure) gives the same features.
 // - With WithChroma two more planes follow: excess green and red-blue chromaticity (Chroma,
 //   each over kChromaLo..kChromaHi), which shadows do not change; the thumbnail then holds
-//   luma and excess green. A luma-only camera gives chroma 0 everywhere (no information).
+//   excess green (a luma-only camera: luma). A luma-only camera gives chroma 0 everywhere
+//   (no information).
 // - With WithTexture a plane of texture energy follows (area_texture, over 0..kTextureHi): a
 //   road that differs from its verge by its grain alone (gravel in grass of the same grey).
 template <int W, int H, int Pix, bool NormaliseGain = false, bool WithChroma = false,
@@ -272,8 +273,11 @@ struct RoadFeatures {
                     kTextureCode.encode(std::min(texture[static_cast<std::size_t>(i)], kTextureHi)),
                     (kTexturePlane * kCells + i) * Pix);
         }
-        if constexpr (!WithChroma) thumbnail(grid, 0, [](float v) { return v / 255.f; });
-        if constexpr (WithChroma)
+        // A grey camera has no chromaticity: its thumbnail is luma, else the regressions
+        // would see a constant.
+        if (!WithChroma || !colour(img))
+            thumbnail(grid, 0, [](float v) { return v / 255.f; });
+        else
             thumbnail(excess_green, 0, [](float v) {
                 return std::clamp((v - kChromaLo) / (kChromaHi - kChromaLo), 0.f, 1.f);
             });
@@ -282,9 +286,12 @@ struct RoadFeatures {
     }
 
 private:
+    [[nodiscard]] static bool colour(const ImageView& img) noexcept {
+        return img.channels == 3 || img.channels == 2;  // RGB or YUYV
+    }
     bool downsample(const ImageView& img, int top_row) noexcept {
         if constexpr (WithChroma) {
-            if (img.channels == 3 || img.channels == 2) {  // RGB or YUYV: colour
+            if (colour(img)) {
                 Grid<W, H>& r = excess_green;  // R, G, B in the chroma grids and the luma grid
                 Grid<W, H>& g = grid;
                 Grid<W, H>& b = red_blue;
