@@ -54,20 +54,25 @@ using SteerRegression = learn::LocalRegression<kSteerChannels, Features::kRegres
 // Self-assessment relative to experience (learn::Familiarity), over the last ~1,000 frames the
 // person drove once the learner had 300 lessons: the flag is up where the mismatch (1 - match)
 // is 2 x what 5 % of them exceeded, or the coherence 1/2 of what 5 % undercut; lost (the
-// failsafe after 1 s) at 3 x that mismatch; never stricter than match_low and coherence_low
-// above, which apply alone until then. Measured in solar-drive --suite runs (README): the
-// match on taught road is 0.90-0.999 depending on the ground and the camera, so 0.9 stood the
-// car still on photographed ground; stricter-than-absolute thresholds caught more take-overs
-// but changed the fork-without-priors runs (seed 2: 2 -> 9 interventions), so they are capped.
+// failsafe after 1 s) at 3 x that mismatch. Never stricter than match_low and coherence_low
+// above (which apply alone until then) and never laxer than the floors below. Measured in
+// solar-drive --suite runs (README): the match on taught road is 0.90-0.999 depending on the
+// ground and the camera, so 0.9 stood the car still on photographed ground; stricter-than-
+// absolute thresholds caught more take-overs but changed the fork-without-priors runs (seed 2:
+// 2 -> 9 interventions), so they are capped.
 [[nodiscard]] constexpr learn::FamiliarityParams familiarity_params() noexcept {
     learn::FamiliarityParams p;
     p.share = 0.05;
     p.flag_factor = 2.0;
     p.lost_factor = 3.0;
+    p.flag_floor = 0.87;
+    p.lost_floor = 0.85;
+    p.coherence_floor = 5e-4;
     p.forget = 1e-3;
     p.min_lessons = 300;
     return p;
 }
+static_assert(familiarity_params().valid());
 // Throttle: KL weighting as the steering. While the speed has been constant every column is
 // the output marginal, no input is specific and all vote alike (QHebb::predict).
 [[nodiscard]] constexpr learn::Params throttle_params() noexcept {

@@ -272,9 +272,12 @@ TEST(DriveLoop, AnUnsureCarAsksForHelpSlowsDownAndStopsWithNothingToSteerBy) {
             unsure_run = 0;
             continue;
         }
+        // The thresholds of this step (the familiarity's, at most match_low / coherence_low).
         const learn::Params& p = brain().steer.params();
-        const bool unsure = !r.predicted || r.match < static_cast<float>(p.match_low) ||
-                            r.coherence < static_cast<float>(p.coherence_low);
+        EXPECT_LE(r.match_flag, static_cast<float>(p.match_low));
+        EXPECT_LE(r.coherence_flag, static_cast<float>(p.coherence_low));
+        const bool unsure = !r.predicted || r.match < r.match_flag || r.match < r.match_lost ||
+                            r.coherence < r.coherence_flag;
         unsure_run = unsure ? unsure_run + 1 : 0;
         if (unsure_run >= 3) {
             EXPECT_TRUE(r.needs_supervision) << r.stamp_ns;

@@ -99,37 +99,40 @@ TEST(Safety, ACanDisarmStandsWithin100msUnderAFlood) {
 
 // ---- 3: low confidence stops the car within its bound ------------------------------------
 
-TEST(Safety, ALostCarFailsafesWithinItsBound) {
-    // Taught on the loop's asphalt among grass, switched on on the same shape of road in
-    // concrete among sand, under shadow bands and exposure drift (a view it has never seen),
-    // and handed over at once: where it does not recognise the view for 1 s while it steers,
-    // it must stop (a failsafe, left only through the switch); before that it slows and asks.
-    // (Asphalt under the shadows alone no longer loses it for 1 s: its regressions are kept
-    // across the reboot since [5].)
-    const std::string dir = taught_storage("harsh-unsure", 25);
-    const std::string unfamiliar = dir + "/unfamiliar.json";
-    {
-        std::ifstream in(solar::host_sim::resolve_scenario("lighting"));
-        std::string json((std::istreambuf_iterator<char>(in)), {});
-        json.replace(json.find("\"asphalt\""), 9, "\"concrete\"");
-        json.replace(json.find("\"grass\""), 7, "\"sand\"");
-        std::ofstream(unfamiliar) << json;
+// A copy of the bundled `scenario` with its ground materials replaced (`from` -> `to`, each
+// as written in the JSON), in `dir`.
+std::string regrounded(const std::string& scenario, const std::string& dir,
+                       const std::vector<std::pair<std::string, std::string>>& swaps) {
+    const std::string out = dir + "/unfamiliar.json";
+    std::ifstream in(solar::host_sim::resolve_scenario(scenario));
+    std::string json((std::istreambuf_iterator<char>(in)), {});
+    for (const auto& [from, to] : swaps) {
+        const std::size_t at = json.find(from);
+        EXPECT_NE(at, std::string::npos) << from;
+        if (at != std::string::npos) json.replace(at, from.size(), to);
     }
+    std::ofstream(out) << json;
+    return out;
+}
+
+// Switched on with the model in `dir` on the `unfamiliar` track and handed over at once: where
+// it does not recognise the view for 1 s while it steers, it must stop (a failsafe, left only
+// through the switch); before that it slows and asks. `relative`: the model carries enough
+// taught views for thresholds of its own, below match_low.
+void expect_lost_car_failsafes_within_bound(const std::string& dir, const std::string& unfamiliar,
+                                            bool relative) {
     HarshCar car(unfamiliar, {}, 0.5, dir);
     ASSERT_EQ(car.boot.steer.state, ModelState::kLoaded);
-    // Lost: the self-assessment does not recognise the view (match below the lost threshold,
-    // relative to the taught views: the model carries enough of them) or there is nothing to
-    // steer by; an episode ends after confident_frames recognised frames; steps without a
-    // frame count neither way. The clock runs while the learner steers.
+    ASSERT_TRUE(car.boot.familiarity_loaded);
+    // Lost: the self-assessment does not recognise the view (match below the lost threshold)
+    // or there is nothing to steer by; an episode ends after confident_frames recognised
+    // frames; steps without a frame count neither way. The clock runs while the learner steers.
     const hal::StampNs bound = car.settings.safety.lost_timeout_ns;
     const hal::StampNs step = car.settings.safety.frame_period_ns;
-    const auto th =
-        brain().familiarity.thresholds(static_cast<float>(brain().steer.params().match_low),
-                                       static_cast<float>(brain().steer.params().coherence_low));
-    ASSERT_TRUE(th.relative);
-    ASSERT_TRUE(car.boot.familiarity_loaded);
+    const learn::Params& p = brain().steer.params();
+    const auto match_low = static_cast<float>(p.match_low);
     hal::StampNs lost_since = -1, steering_since = -1;
-    int recognised = 0, cautious = 0, failsafes = 0;
+    int recognised = 0, cautious = 0, failsafes = 0, unrecognised_views = 0;
     Mode before = Mode::kDisarmed;
     while (car.dev->sim.now_s() < 20 && failsafes == 0) {
         const StepRecord r = car.step();
@@ -146,8 +149,21 @@ TEST(Safety, ALostCarFailsafesWithinItsBound) {
             // Driving on although lost for longer than the bound and a step: a failure.
             EXPECT_LE(lost_for, bound + step) << "lost and still driving";
         }
-        EXPECT_TRUE(r.familiarity_relative);
+        // The thresholds are the model's (nothing is taught while the car drives itself).
+        if (is_auto(r.mode)) {
+            const auto th =
+                brain().familiarity.thresholds(match_low, static_cast<float>(p.coherence_low));
+            EXPECT_EQ(r.match_lost, th.match_lost) << r.stamp_ns;
+            EXPECT_EQ(r.familiarity_relative, th.relative);
+            EXPECT_TRUE(th.relative);
+            if (relative) {
+                EXPECT_LT(r.match_lost, match_low);
+            } else {
+                EXPECT_EQ(r.match_lost, match_low);
+            }
+        }
         const bool unrecognised = !r.predicted || r.match < r.match_lost;
+        unrecognised_views += r.predicted && unrecognised ? 1 : 0;
         if (!r.have_frame) {
             // neither
         } else if (unrecognised) {
@@ -166,9 +182,23 @@ TEST(Safety, ALostCarFailsafesWithinItsBound) {
     }
     EXPECT_EQ(failsafes, 1);
     EXPECT_GT(cautious, 0);
+    EXPECT_GT(unrecognised_views, 0);  // lost by the match, not only for want of a prediction
     // Recognising the road again does not restart it: only the switch does.
     car.run_until(car.dev->sim.now_s() + 3);
     EXPECT_EQ(car.last.mode, Mode::kFailsafe);
+}
+
+TEST(Safety, ALostCarFailsafesWithinItsBound) {
+    // Taught on the loop's asphalt among grass, switched on on the same shape of road in
+    // concrete among sand, under shadow bands and exposure drift (a view it has never seen).
+    // Its taught views matched better than match_low, so that is its lost threshold. (Asphalt
+    // under the shadows alone no longer loses it for 1 s: its regressions are kept across the
+    // reboot since [5].)
+    const std::string dir = taught_storage("harsh-unsure", 25);
+    expect_lost_car_failsafes_within_bound(
+        dir,
+        regrounded("lighting", dir, {{"\"asphalt\"", "\"concrete\""}, {"\"grass\"", "\"sand\""}}),
+        false);
 }
 
 // ---- 4: saving never holds the outputs ----------------------------------------------------

@@ -5,8 +5,11 @@
 
 #include <array>
 #include <cstddef>
+#include <cstring>
+#include <limits>
 #include <random>
 #include <solar/learn/learn.hpp>
+#include <span>
 
 namespace solar::learn::test {
 namespace {
@@ -83,6 +86,24 @@ TEST(Familiarity, AWellKnownRoadIsJudgedNoStricterThanTheAbsoluteThresholds) {
     expect_absolute(t);
 }
 
+TEST(Familiarity, NothingTaughtOrLoadedMakesACarThatNeverAsksOrStops) {
+    // Views that never matched (a poor model, or a file of such histograms): the thresholds
+    // stop at the floors, so the car still asks and still fails safe.
+    Fam f;
+    teach(f, 3000, 0.0f, 0.05f, 0.0f, 0.0001f, 12);
+    const auto t = f.thresholds(kMatchLow, kCoherenceLow);
+    ASSERT_TRUE(t.relative);
+    EXPECT_EQ(t.match_flag, static_cast<float>(f.params().flag_floor));
+    EXPECT_EQ(t.match_lost, static_cast<float>(f.params().lost_floor));
+    EXPECT_EQ(t.coherence_flag, static_cast<float>(f.params().coherence_floor));
+    std::array<std::byte, familiarity_bytes<float>()> file{};
+    ASSERT_EQ(save_familiarity(f, file), file.size());
+    Fam g;
+    ASSERT_EQ(load_familiarity(g, file), LoadError::kOk);
+    EXPECT_EQ(g.thresholds(kMatchLow, kCoherenceLow).match_lost,
+              static_cast<float>(g.params().lost_floor));
+}
+
 // The flag threshold for a reference mismatch `ref` (the true quantile), within a bin.
 void expect_flag_for(const Fam& f, double ref) {
     const double mis = 1.0 - static_cast<double>(f.thresholds(kMatchLow, kCoherenceLow).match_flag);
@@ -145,12 +166,25 @@ TEST(FamiliarityFile, ABadFileChangesNothing) {
     FamiliarityParams other;
     other.share = 0.1;
     Fam h(other);
+    teach(h, 400, 0.5f, 0.6f, 0.01f, 0.3f, 13);
     EXPECT_EQ(load_familiarity(h, buf), LoadError::kParamsDiffer);
+    Familiarity<double> d;  // the same histograms in double: another scalar size
     std::array<std::byte, familiarity_bytes<double>()> wide{};
-    EXPECT_EQ(load_familiarity(g, std::span<const std::byte>(wide)), LoadError::kBadMagic);
+    ASSERT_EQ(save_familiarity(d, wide), wide.size());
+    EXPECT_EQ(load_familiarity(g, std::span<const std::byte>(wide)), LoadError::kSizeMismatch);
+    auto version = buf;
+    version[4] = std::byte{9};
+    EXPECT_EQ(load_familiarity(g, version), LoadError::kBadVersion);
+    auto negative = buf;  // a negative mass, with a CRC that fits it
+    const float minus = -1.f;
+    std::memcpy(negative.data() + kFamiliarityHeaderBytes, &minus, sizeof minus);
+    const std::uint32_t crc =
+        crc32(std::span<const std::byte>(negative.data(), negative.size() - 4));
+    std::memcpy(negative.data() + negative.size() - 4, &crc, 4);
+    EXPECT_EQ(load_familiarity(g, negative), LoadError::kBadValues);
     EXPECT_EQ(g.mismatch().bins(), before);
     EXPECT_EQ(g.lessons(), 400u);
-    EXPECT_EQ(h.lessons(), 0u);
+    EXPECT_EQ(h.lessons(), 400u);
 }
 
 }  // namespace

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 
 #include "solar/numeric/math.hpp"
@@ -24,14 +25,23 @@ struct FamiliarityParams {
     // match worse lowers the bars, none raises them.
     double flag_factor = 2.0;
     double lost_factor = 3.0;
+    // ... nor laxer than these floors, whatever was taught or loaded: a car taught on views it
+    // never matched (or given such a file) still asks and still stops.
+    double flag_floor = 0.7;        // of the match flag threshold
+    double lost_floor = 0.6;        // of the match lost threshold
+    double coherence_floor = 5e-4;  // of the coherence flag threshold
     // Each lesson multiplies the histograms by 1 - forget (the last ~1/forget lessons count).
     double forget = 1e-3;
-    // Fewer lessons than this: the learner's absolute thresholds (Params) apply.
+    // Fewer lessons than this in the histograms: the absolute thresholds apply. (The drive
+    // loop also waits for as many lessons of the learner before it adds any: the first views
+    // of an empty model match poorly and say nothing of the road.)
     std::uint32_t min_lessons = 300;
 
     [[nodiscard]] constexpr bool valid() const noexcept {
         return share > 0 && share < 0.5 && flag_factor >= 1 && lost_factor >= flag_factor &&
-               lost_factor <= 64 && forget > 0 && forget < 0.5 && min_lessons >= 1;
+               lost_factor <= 64 && lost_floor >= 0 && flag_floor >= lost_floor && flag_floor < 1 &&
+               coherence_floor >= 0 && coherence_floor < 1 && forget > 0 && forget < 0.5 &&
+               min_lessons >= 1;
     }
     friend constexpr bool operator==(const FamiliarityParams&, const FamiliarityParams&) = default;
 };
@@ -122,17 +132,20 @@ public:
 
     // The thresholds: relative ones once enough lessons were seen, otherwise the absolute
     // `match_low` and `coherence_low` (a car that was never taught). The relative ones are
-    // never above the absolute ones (FamiliarityParams).
+    // never above the absolute ones nor below the floors (FamiliarityParams).
     [[nodiscard]] Thresholds thresholds(S match_low, S coherence_low) const noexcept {
         Thresholds t{match_low, match_low, coherence_low, false};
         if (lessons_ < params_.min_lessons) return t;
         const auto share = static_cast<S>(params_.share);
         const auto flag = static_cast<S>(params_.flag_factor);
         const S mis = mismatch_.upper(share);
-        t.match_flag = std::min(match_low, S{1} - std::min(S{1}, flag * mis));
-        t.match_lost =
-            std::min(match_low, S{1} - std::min(S{1}, static_cast<S>(params_.lost_factor) * mis));
-        t.coherence_flag = std::min(coherence_low, coherence_.lower(share) / flag);
+        // At most hi (the absolute threshold), at least lo unless that is above hi.
+        const auto between = [](S x, S lo, S hi) { return std::min(hi, std::max(x, lo)); };
+        t.match_flag = between(S{1} - flag * mis, static_cast<S>(params_.flag_floor), match_low);
+        t.match_lost = between(S{1} - static_cast<S>(params_.lost_factor) * mis,
+                               static_cast<S>(params_.lost_floor), match_low);
+        t.coherence_flag = between(coherence_.lower(share) / flag,
+                                   static_cast<S>(params_.coherence_floor), coherence_low);
         t.relative = true;
         return t;
     }

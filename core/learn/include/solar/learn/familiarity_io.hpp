@@ -16,14 +16,14 @@ namespace solar::learn {
 // Layout (all little-endian):
 //   0  char[4] "SFAM"   4 u16 version (1)   6 u8 scalar bytes (4, 8)   7 u8 0
 //   8  u32 bins         12 u32 min_lessons
-//   16 f64 share        24 f64 flag_factor   32 f64 lost_factor   40 f64 forget
-//   48 u64 lessons
-//   56 bins scalars: the mismatch histogram, then bins scalars: the coherence histogram
+//   16 f64 share        24 f64 flag_factor   32 f64 lost_factor   40 f64 flag_floor
+//   48 f64 lost_floor   56 f64 coherence_floor   64 f64 forget   72 u64 lessons
+//   80 bins scalars: the mismatch histogram, then bins scalars: the coherence histogram
 //      (finite, >= 0)
 //   end u32 CRC-32 of every byte before it
 inline constexpr std::array<char, 4> kFamiliarityMagic{'S', 'F', 'A', 'M'};
 inline constexpr std::uint16_t kFamiliarityVersion = 1;
-inline constexpr std::size_t kFamiliarityHeaderBytes = 56;
+inline constexpr std::size_t kFamiliarityHeaderBytes = 80;
 
 template <num::Real S>
 [[nodiscard]] constexpr std::size_t familiarity_bytes() noexcept {
@@ -42,12 +42,13 @@ std::size_t save_familiarity(const Familiarity<S>& f, std::span<std::byte> out) 
     put<std::uint8_t>(out, 6, static_cast<std::uint8_t>(sizeof(S)));
     put<std::uint32_t>(out, 8, static_cast<std::uint32_t>(LogHistogram<S>::kBins));
     put<std::uint32_t>(out, 12, f.params().min_lessons);
-    put<double>(out, 16, f.params().share);
-    put<double>(out, 24, f.params().flag_factor);
-    put<double>(out, 32, f.params().lost_factor);
-    put<double>(out, 40, f.params().forget);
-    put<std::uint64_t>(out, 48, f.lessons());
-    std::size_t at = kFamiliarityHeaderBytes;
+    const FamiliarityParams& p = f.params();
+    std::size_t at = 16;
+    for (const double v : {p.share, p.flag_factor, p.lost_factor, p.flag_floor, p.lost_floor,
+                           p.coherence_floor, p.forget})
+        put<double>(out, at, v), at += 8;
+    put<std::uint64_t>(out, 72, f.lessons());
+    at = kFamiliarityHeaderBytes;
     for (const LogHistogram<S>* h : {&f.mismatch(), &f.coherence()})
         for (const S b : h->bins()) put<S>(out, at, b), at += sizeof(S);
     put<std::uint32_t>(out, n - 4, crc32(std::span<const std::byte>(out.data(), n - 4)));
@@ -70,19 +71,22 @@ LoadError load_familiarity(Familiarity<S>& f, std::span<const std::byte> in) noe
     if (in.size() != n) return LoadError::kTruncated;
     if (crc32(in.first(n - 4)) != get<std::uint32_t>(in, n - 4)) return LoadError::kBadChecksum;
     const FamiliarityParams& p = f.params();
-    if (get<std::uint32_t>(in, 12) != p.min_lessons || get<double>(in, 16) != p.share ||
-        get<double>(in, 24) != p.flag_factor || get<double>(in, 32) != p.lost_factor ||
-        get<double>(in, 40) != p.forget)
-        return LoadError::kParamsDiffer;
+    if (get<std::uint32_t>(in, 12) != p.min_lessons) return LoadError::kParamsDiffer;
+    std::size_t at = 16;
+    for (const double v : {p.share, p.flag_factor, p.lost_factor, p.flag_floor, p.lost_floor,
+                           p.coherence_floor, p.forget}) {
+        if (get<double>(in, at) != v) return LoadError::kParamsDiffer;
+        at += 8;
+    }
     std::array<S, kBins> mismatch{}, coherence{};
-    std::size_t at = kFamiliarityHeaderBytes;
+    at = kFamiliarityHeaderBytes;
     for (std::array<S, kBins>* h : {&mismatch, &coherence})
         for (S& b : *h) {
             b = get<S>(in, at);
             at += sizeof(S);
             if (!num::is_finite(b) || b < S{0}) return LoadError::kBadValues;
         }
-    f.restore(mismatch, coherence, get<std::uint64_t>(in, 48));
+    f.restore(mismatch, coherence, get<std::uint64_t>(in, 72));
     return LoadError::kOk;
 }
 
