@@ -441,24 +441,27 @@ TEST(DriveLoop, AfterARebootTheLocalRegressionsAreAsSaved) {
     EXPECT_GT(refined, autonomous / 2);
 }
 
+// The model file saved in `dir`, and writing one there in its place (older versions).
+std::vector<char> model_file(const std::string& dir) {
+    std::ifstream f(dir + "/drive.model", std::ios::binary);
+    return {std::istreambuf_iterator<char>(f), {}};
+}
+void replace_model_file(const std::string& dir, const std::vector<char>& bytes) {
+    std::ofstream f(dir + "/drive.model", std::ios::binary | std::ios::trunc);
+    f.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+}
+
 TEST(DriveLoop, AVersionOneModelFileStillLoadsWithEmptyRegressions) {
     // A file from before the regressions were saved: 16-byte header, version 1, two models.
     const std::string dir = taught_storage("v1", 10);
-    std::vector<char> v2;
-    {
-        std::ifstream f(dir + "/drive.model", std::ios::binary);
-        v2.assign(std::istreambuf_iterator<char>(f), {});
-    }
+    const std::vector<char> v2 = model_file(dir);
     ASSERT_EQ(v2.size(), Brain::kBufferBytes);
     std::vector<char> v1(v2.begin(), v2.begin() + 16);
     v1[4] = 1;
     v1.insert(v1.end(), v2.begin() + kPairHeaderBytes,
               v2.begin() + static_cast<std::ptrdiff_t>(kPairHeaderBytes + Brain::kSteerBytes +
                                                        Brain::kThrottleBytes));
-    {
-        std::ofstream f(dir + "/drive.model", std::ios::binary | std::ios::trunc);
-        f.write(v1.data(), static_cast<std::streamsize>(v1.size()));
-    }
+    replace_model_file(dir, v1);
     Car car("loop", 1e9, 120, {}, dir);
     EXPECT_EQ(car.boot.steer.state, ModelState::kLoaded);
     EXPECT_EQ(car.boot.throttle.state, ModelState::kLoaded);
@@ -470,20 +473,13 @@ TEST(DriveLoop, AVersionOneModelFileStillLoadsWithEmptyRegressions) {
 TEST(DriveLoop, AVersionTwoModelFileStillLoadsWithEmptyFamiliarity) {
     // A file from before the familiarity was saved: version 2, its last header word 0.
     const std::string dir = taught_storage("v2", 25);
-    std::vector<char> v3;
-    {
-        std::ifstream f(dir + "/drive.model", std::ios::binary);
-        v3.assign(std::istreambuf_iterator<char>(f), {});
-    }
+    const std::vector<char> v3 = model_file(dir);
     ASSERT_EQ(v3.size(), Brain::kBufferBytes);
     std::vector<char> v2(v3.begin(),
                          v3.end() - static_cast<std::ptrdiff_t>(Brain::kFamiliarityBytes));
     v2[4] = 2;
     std::fill(v2.begin() + 20, v2.begin() + 24, '\0');
-    {
-        std::ofstream f(dir + "/drive.model", std::ios::binary | std::ios::trunc);
-        f.write(v2.data(), static_cast<std::streamsize>(v2.size()));
-    }
+    replace_model_file(dir, v2);
     Car car("loop", 1e9, 120, {}, dir);
     EXPECT_EQ(car.boot.steer.state, ModelState::kLoaded);
     EXPECT_TRUE(car.boot.regression_loaded);

@@ -16,6 +16,7 @@ namespace {
 
 using Fam = Familiarity<float>;
 constexpr float kMatchLow = 0.9f, kCoherenceLow = 0.01f;
+using File = std::array<std::byte, familiarity_bytes<float>()>;
 
 // n lessons with the match uniform in [lo, hi] and the coherence uniform in [clo, chi].
 void teach(Fam& f, int n, float lo, float hi, float clo, float chi, std::uint64_t seed) {
@@ -28,6 +29,13 @@ void expect_absolute(const Fam::Thresholds& t) {
     EXPECT_EQ(t.match_flag, kMatchLow);
     EXPECT_EQ(t.match_lost, kMatchLow);
     EXPECT_EQ(t.coherence_flag, kCoherenceLow);
+}
+
+// The flag threshold for a reference mismatch `ref` (the true quantile), within a bin.
+void expect_flag_for(const Fam& f, double ref) {
+    const double mis = 1.0 - static_cast<double>(f.thresholds(kMatchLow, kCoherenceLow).match_flag);
+    EXPECT_GE(mis, f.params().flag_factor * ref * 0.99);
+    EXPECT_LE(mis, f.params().flag_factor * ref * 1.19 * 1.01);
 }
 
 TEST(Familiarity, UntaughtItUsesTheAbsoluteThresholds) {
@@ -45,11 +53,9 @@ TEST(Familiarity, TheThresholdsAreQuantilesOfTheTaughtViews) {
     const auto t = f.thresholds(kMatchLow, kCoherenceLow);
     ASSERT_TRUE(t.relative);
     const FamiliarityParams& p = f.params();
-    const double ref = 0.096;  // the 95th percentile of the mismatch
     // Quarter-octave bins: the reference lies within one bin (x 1.19) above the true quantile.
+    expect_flag_for(f, 0.096);  // the 95th percentile of the mismatch
     const double mis_flag = 1.0 - static_cast<double>(t.match_flag);
-    EXPECT_GE(mis_flag, p.flag_factor * ref * 0.99);
-    EXPECT_LE(mis_flag, p.flag_factor * ref * 1.19 * 1.01);
     EXPECT_NEAR((1.0 - static_cast<double>(t.match_lost)) / mis_flag, p.lost_factor / p.flag_factor,
                 1e-5);
     EXPECT_LT(t.match_lost, kMatchLow);
@@ -96,19 +102,12 @@ TEST(Familiarity, NothingTaughtOrLoadedMakesACarThatNeverAsksOrStops) {
     EXPECT_EQ(t.match_flag, static_cast<float>(f.params().flag_floor));
     EXPECT_EQ(t.match_lost, static_cast<float>(f.params().lost_floor));
     EXPECT_EQ(t.coherence_flag, static_cast<float>(f.params().coherence_floor));
-    std::array<std::byte, familiarity_bytes<float>()> file{};
+    File file{};
     ASSERT_EQ(save_familiarity(f, file), file.size());
     Fam g;
     ASSERT_EQ(load_familiarity(g, file), LoadError::kOk);
     EXPECT_EQ(g.thresholds(kMatchLow, kCoherenceLow).match_lost,
               static_cast<float>(g.params().lost_floor));
-}
-
-// The flag threshold for a reference mismatch `ref` (the true quantile), within a bin.
-void expect_flag_for(const Fam& f, double ref) {
-    const double mis = 1.0 - static_cast<double>(f.thresholds(kMatchLow, kCoherenceLow).match_flag);
-    EXPECT_GE(mis, f.params().flag_factor * ref * 0.99);
-    EXPECT_LE(mis, f.params().flag_factor * ref * 1.19 * 1.01);
 }
 
 TEST(Familiarity, ANewRoadReplacesTheOld) {
@@ -125,8 +124,6 @@ TEST(Familiarity, NotANumberIsNoLesson) {
     f.add(0.9f, std::numeric_limits<float>::infinity());
     EXPECT_EQ(f.lessons(), 0u);
 }
-
-using File = std::array<std::byte, familiarity_bytes<float>()>;
 
 // A learner's familiarity taught on a road that matches 0.92-0.99, and its file.
 File taught_file(Fam& f, std::uint64_t seed) {
