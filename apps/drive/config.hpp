@@ -32,7 +32,11 @@ using ThrottleLearner = learn::QHebb<kInputs, kThrottleChannels, Scalar>;
 using SteerRegression = learn::LocalRegression<kSteerChannels, Features::kRegressors, Scalar>;
 
 // qHebb: q 4 keeps the modes apart; gamma 0.002 remembers about 500 frames (17 s at 30 fps)
-// per linkage element; KL weighting lets the road's edges outvote the uniform grass.
+// per linkage element; KL weighting lets the road's edges outvote the uniform grass. Its cube
+// (divergence_power 3) lets the few cells where an obstacle or the verge shows outvote the
+// hundreds that look as they always do (solar-drive runs, README: obstacles_straight 55 -> 1
+// interventions, pave_sand 28 -> 0, the obstacle course 15 -> 4), but on the fork's seed 1 it
+// loses the taught branch at the split (2 interventions, 1 s off-road): not yet the default.
 [[nodiscard]] constexpr learn::Params learner_params() noexcept {
     learn::Params p;
     p.q = 4;
@@ -40,6 +44,7 @@ using SteerRegression = learn::LocalRegression<kSteerChannels, Features::kRegres
     p.gamma_positive = 0.01;
     p.gamma_negative = 0.02;
     p.weighting = learn::Weighting::kDivergence;
+    p.divergence_power = 1;
     // Measured in solar-drive runs: on familiar road the match stays above 0.95 and the
     // chosen mode's coherence above 0.02 (a fork's two modes make it low by themselves);
     // under unfamiliar light the match falls to 0.7-0.9.
@@ -73,10 +78,14 @@ using SteerRegression = learn::LocalRegression<kSteerChannels, Features::kRegres
     return p;
 }
 static_assert(familiarity_params().valid());
-// Throttle: KL weighting as the steering. While the speed has been constant every column is
-// the output marginal, no input is specific and all vote alike (QHebb::predict).
+// Throttle: KL weighting as the steering, never cubed: the few frames the person slowed in (a
+// take-over) then outvote the rest and stand the car still (the fork, seed 1: one lap in
+// 900 s, measured). While the speed has been constant every column is the output marginal, no
+// input is specific and all vote alike (QHebb::predict).
 [[nodiscard]] constexpr learn::Params throttle_params() noexcept {
-    return learner_params();
+    learn::Params p = learner_params();
+    p.divergence_power = 1;
+    return p;
 }
 // The local regressions (RLS per steering channel): the coefficients may drift by DRIFT x the
 // prior variance per lesson (a random walk), so a changed road or light matters within a few

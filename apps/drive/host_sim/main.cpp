@@ -170,12 +170,14 @@ bool write_trace_csv(const std::string& path, const dh::SessionResult& r) {
     std::ofstream f(path);
     f << "t_s,x_m,y_m,mode,out_steer,stick_steer,n_modes,chosen";
     for (int m = 0; m < drive::config::kModes; ++m) f << ",mode" << m << "_steer";
+    for (int m = 0; m < drive::config::kModes; ++m) f << ",mode" << m << "_evidence";
     f << ",needs_supervision,match,coherence,evidence,match_flag,match_lost,coherence_flag\n";
     for (const dh::TracePoint& p : r.trace) {
         f << fmt::format("{:.3f},{:.3f},{:.3f},{},{:.4f},{:.4f},{},{}", p.t_s, p.pose.x_m,
                          p.pose.y_m, drive::to_string(p.mode), p.out_steer, p.stick_steer,
                          p.n_modes, p.chosen);
         for (const float v : p.mode_steer) f << fmt::format(",{:.4f}", v);
+        for (const float v : p.mode_evidence) f << fmt::format(",{:.3f}", v);
         f << fmt::format(",{},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f}\n",
                          p.needs_supervision ? 1 : 0, p.match, p.coherence, p.evidence,
                          p.match_flag, p.match_lost, p.coherence_flag);

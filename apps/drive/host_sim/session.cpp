@@ -162,8 +162,8 @@ SessionResult run_session(const SessionOptions& o, Brain& brain, const StepHook&
         const hs::Pose2 pose = sim.vehicle().centre_pose();
         if (o.trace)
             res.trace.push_back({t, pose, r.mode, r.out_steer, r.stick_steer, r.n_modes,
-                                 r.chosen_mode, r.mode_steer, r.needs_supervision, r.match,
-                                 r.coherence, r.evidence, r.match_flag, r.match_lost,
+                                 r.chosen_mode, r.mode_steer, r.mode_evidence, r.needs_supervision,
+                                 r.match, r.coherence, r.evidence, r.match_flag, r.match_lost,
                                  r.coherence_flag});
         if (!autonomous && t >= o.teach_s) {
             autonomous = true;

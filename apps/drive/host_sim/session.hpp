@@ -46,7 +46,7 @@ struct TracePoint {
     Mode mode = Mode::kDisarmed;
     float out_steer = 0, stick_steer = 0;
     int n_modes = 0, chosen = -1;
-    std::array<float, config::kModes> mode_steer{};
+    std::array<float, config::kModes> mode_steer{}, mode_evidence{};
     bool needs_supervision = false;
     float match = 0, coherence = 0, evidence = 0;
     float match_flag = 0, match_lost = 0, coherence_flag = 0;  // the thresholds on this step

@@ -62,6 +62,36 @@ TEST(ModelIo, RoundTripIsBitExact) {
     EXPECT_EQ(info.params.weighting, Weighting::kDivergence);
 }
 
+// Changes bytes of a model file and gives it a valid checksum again: what a buggy writer, not a
+// damaged card, would produce.
+template <class T>
+std::vector<std::byte> patched(std::vector<std::byte> file, std::size_t at, T value) {
+    std::memcpy(file.data() + at, &value, sizeof(T));
+    const std::uint32_t crc = crc32(std::span<const std::byte>(file.data(), file.size() - 4));
+    std::memcpy(file.data() + file.size() - 4, &crc, 4);
+    return file;
+}
+
+TEST(ModelIo, TheDivergencePowerIsKeptAndAVersion2FileMeansPower1) {
+    auto cubed = trained();
+    Params p = cubed->params();
+    p.divergence_power = 3;
+    cubed->reset(p);
+    const auto file = bytes_of(*cubed);
+    auto b = std::make_unique<Learner>();
+    auto scratch = std::make_unique<ModelScratch<kM, kK, float>>();
+    ASSERT_EQ(load_model(*b, file, *scratch), LoadError::kOk);
+    EXPECT_EQ(b->params().divergence_power, 3);
+    EXPECT_EQ(inspect_model(file).params.divergence_power, 3);
+
+    // A version 2 file (before the power was stored: 0 at byte 106) was written by a learner
+    // that weighted by the divergence itself.
+    auto v2 = patched(patched(bytes_of(*trained()), 4, std::uint16_t{2}), 106, std::uint8_t{0});
+    ASSERT_EQ(load_model(*b, v2, *scratch), LoadError::kOk);
+    EXPECT_EQ(b->params().divergence_power, 1);
+    EXPECT_EQ(inspect_model(v2).version, 2);
+}
+
 TEST(ModelIo, EachDamageIsRefusedWithItsOwnErrorAndTheLearnerIsUnchanged) {
     const auto good = bytes_of(*trained());
     auto target = trained();
@@ -80,7 +110,7 @@ TEST(ModelIo, EachDamageIsRefusedWithItsOwnErrorAndTheLearnerIsUnchanged) {
     magic[0] = std::byte{'X'};
     EXPECT_EQ(load_model(*target, magic, *scratch), LoadError::kBadMagic);
 
-    for (const int v : {1, 3}) {  // version 1 stored stale input weights
+    for (const int v : {1, 4}) {  // version 1 stored stale input weights; 4 is from the future
         auto version = good;
         version[4] = static_cast<std::byte>(v);
         EXPECT_EQ(load_model(*target, version, *scratch), LoadError::kBadVersion);
@@ -97,16 +127,6 @@ TEST(ModelIo, EachDamageIsRefusedWithItsOwnErrorAndTheLearnerIsUnchanged) {
 
     EXPECT_EQ(bytes_of(*target), before);  // untouched by every refusal
     EXPECT_EQ(load_model(*target, std::span<const std::byte>{}, *scratch), LoadError::kTruncated);
-}
-
-// Changes bytes of a model file and gives it a valid checksum again: what a buggy writer, not a
-// damaged card, would produce.
-template <class T>
-std::vector<std::byte> patched(std::vector<std::byte> file, std::size_t at, T value) {
-    std::memcpy(file.data() + at, &value, sizeof(T));
-    const std::uint32_t crc = crc32(std::span<const std::byte>(file.data(), file.size() - 4));
-    std::memcpy(file.data() + file.size() - 4, &crc, 4);
-    return file;
 }
 
 TEST(ModelIo, NumbersThatCannotBeAModelAreRefused) {
@@ -130,6 +150,8 @@ TEST(ModelIo, NumbersThatCannotBeAModelAreRefused) {
         {"gamma NaN", patched(good, 24, std::nan("")), kParams},
         {"renormalise_below overflows float", patched(good, 64, 1e-40), kParams},
         {"weighting 7", patched(good, 104, std::uint8_t{7}), kParams},
+        {"divergence power 0", patched(good, 106, std::uint8_t{0}), kParams},
+        {"divergence power 9", patched(good, 106, std::uint8_t{9}), kParams},
         {"D NaN", patched(good, kModelHeaderBytes + 4 * 17, nan), kValues},
         {"D inf", patched(good, kModelHeaderBytes, std::numeric_limits<float>::infinity()),
          kValues},

@@ -294,17 +294,65 @@ DenseQHebb dense_of(const Learner& l) {
 }
 
 TEST(QHebbWeighting, DivergenceWeightsAreTheKlDivergenceFromTheCurrentMarginal) {
-    auto learner = divergence_learner();
-    laps_then_constant_left(*learner);
-    const DenseQHebb ref = dense_of(*learner);
-    int columns = 0;
-    for (int j = 0; j < kM; ++j) {
-        const double kl = ref.divergence(j);
-        EXPECT_GE(learner->column_weight(j), 0.0) << j;
-        EXPECT_NEAR(learner->column_weight(j), kl, 1e-9 + 1e-9 * kl) << "column " << j;
-        columns += ref.c.col(j).sum() > 0 ? 1 : 0;
+    // To the power divergence_power: 1 is the divergence itself, 3 its cube.
+    for (const int power : {1, 3}) {
+        Params p;
+        p.weighting = Weighting::kDivergence;
+        p.divergence_power = power;
+        auto learner = std::make_unique<Learner>();
+        ASSERT_TRUE(learner->reset(p));
+        laps_then_constant_left(*learner);
+        const DenseQHebb ref = dense_of(*learner);
+        int columns = 0;
+        for (int j = 0; j < kM; ++j) {
+            const double w = std::pow(ref.divergence(j), power);
+            EXPECT_GE(learner->column_weight(j), 0.0) << j;
+            EXPECT_NEAR(learner->column_weight(j), w, 1e-9 + 1e-9 * w)
+                << "column " << j << ", power " << power;
+            columns += ref.c.col(j).sum() > 0 ? 1 : 0;
+        }
+        EXPECT_GT(columns, 20);
     }
-    EXPECT_GT(columns, 20);
+}
+
+TEST(QHebbWeighting, TheCubedDivergenceLetsAFewSpecificInputsOutvoteManyGenericOnes) {
+    // Forty pixels show the road, whose course says a little about the steering; one (an
+    // obstacle's cell) is seen only while the teacher steers full left around it, whatever the
+    // road does. With the obstacle in view the plain divergence still follows the road (forty
+    // weak votes outweigh one strong one), its cube the obstacle's lesson.
+    constexpr int kRoadPix = 40;
+    using Wide = QHebb<(kRoadPix + 1) * kPixCh, kK, double>;
+    const auto view = [](bool obstacle, double road_steer) {
+        SparseInput<double, (kRoadPix + 1) * kPixCh, 3 * (kRoadPix + 1)> v;
+        for (int px = 0; px < kRoadPix; ++px)
+            v.add(kPixEnc.encode(0.5 + 0.4 * road_steer), px * kPixCh);
+        v.add(kPixEnc.encode(obstacle ? 0.95 : 0.05), kRoadPix * kPixCh);
+        return v;
+    };
+    std::vector<double> chosen;
+    for (const int power : {1, 3}) {
+        Params p;
+        p.weighting = Weighting::kDivergence;
+        p.divergence_power = power;
+        auto learner = std::make_unique<Wide>();
+        ASSERT_TRUE(learner->reset(p));
+        std::mt19937_64 rng(8);
+        std::uniform_real_distribution<double> unit(-0.5, 0.5);
+        for (int n = 0; n < 3000; ++n) {
+            const bool obstacle = n % 20 == 0;
+            const double road_steer = unit(rng);
+            const double steer = obstacle ? 0.8 : road_steer;
+            learner->update(view(obstacle, road_steer),
+                            output_from<double, kK>(kOutEnc.encode(steer)));
+        }
+        Wide::Output u;
+        ASSERT_TRUE(learner->predict(view(true, 0.0), u));
+        const auto modes = ch::decode_local<2>(kOutEnc.layout(), u);
+        ASSERT_FALSE(modes.empty());
+        chosen.push_back(modes.strongest().value);
+    }
+    EXPECT_NEAR(chosen[0], 0.0, 0.15);  // plain: the road's course
+    EXPECT_NEAR(chosen[1], 0.8, 0.15);  // cubed: the obstacle's lesson
 }
 
 TEST(QHebbWeighting, WeightedPredictionsEqualTheDenseReference) {
@@ -312,6 +360,7 @@ TEST(QHebbWeighting, WeightedPredictionsEqualTheDenseReference) {
         Params p;
         p.weighting = w;
         p.coherence_power = 3;
+        p.divergence_power = 2;
         auto learner = std::make_unique<Learner>();
         ASSERT_TRUE(learner->reset(p));
         laps_then_constant_left(*learner);
@@ -321,7 +370,8 @@ TEST(QHebbWeighting, WeightedPredictionsEqualTheDenseReference) {
             ch::Dense<double, kK> u;
             ASSERT_TRUE(learner->predict(probe, u));
             const Eigen::VectorXd r = ref.predict_weighted(as_pairs(probe), [&](int j) {
-                return w == Weighting::kDivergence ? ref.divergence(j) : ref.coherence(j, 3);
+                return w == Weighting::kDivergence ? std::pow(ref.divergence(j), 2)
+                                                   : ref.coherence(j, 3);
             });
             // Relative to the unweighted vote: weights near 0 are differences of close numbers.
             const double scale = ref.predict(as_pairs(probe)).cwiseAbs().maxCoeff();

@@ -17,18 +17,20 @@
 namespace solar::learn {
 
 // Layout (all little-endian):
-//   0  char[4] "SQHB"      4 u16 version (2)      6 u8 scalar bytes (4, 8)   7 u8 0
+//   0  char[4] "SQHB"      4 u16 version (3)      6 u8 scalar bytes (4, 8)   7 u8 0
 //   8  u32 M               12 u32 K
 //   16 f64 x 11: q, gamma, gamma_positive, gamma_negative, coherence_power, marginal_power,
 //                renormalise_below, match_high, match_low, coherence_high, coherence_low
-//   104 u8 weighting  105 u8 normalise_columns  106 u16 0  108 u32 0
+//   104 u8 weighting  105 u8 normalise_columns  106 u8 divergence_power  107 u8 0  108 u32 0
 //   112 u64 samples   120 f64 scale
 //   128 K*M scalars: D, column by column (K per input channel); finite and >= 0
 //   end u32 CRC-32 of every byte before it
 // The scale lies in [renormalise_below, 1] (it is folded back into D before it falls below).
-// Version 1 also stored the input weights; they are derived from D now (version 1 is refused).
+// Version 2 had 0 at 106 and is read with divergence_power 1 (what it meant). Version 1 also
+// stored the input weights; they are derived from D now (version 1 is refused).
 inline constexpr std::array<char, 4> kModelMagic{'S', 'Q', 'H', 'B'};
-inline constexpr std::uint16_t kModelVersion = 2;
+inline constexpr std::uint16_t kModelVersion = 3;
+inline constexpr std::uint16_t kModelVersionOldest = 2;  // the oldest version still read
 inline constexpr std::size_t kModelHeaderBytes = 128;
 
 enum class LoadError : std::uint8_t {
@@ -105,7 +107,7 @@ struct ModelInfo {
     }
     if (in.size() < kModelHeaderBytes + 4) return info;
     info.version = get<std::uint16_t>(in, 4);
-    if (info.version != kModelVersion) {
+    if (info.version < kModelVersionOldest || info.version > kModelVersion) {
         info.status = LoadError::kBadVersion;
         return info;
     }
@@ -127,6 +129,7 @@ struct ModelInfo {
     for (std::size_t i = 0; i < 11; ++i) *fields[i] = get<double>(in, 16 + 8 * i);
     p.weighting = static_cast<Weighting>(get<std::uint8_t>(in, 104));
     p.normalise_columns = get<std::uint8_t>(in, 105) != 0;
+    p.divergence_power = info.version >= 3 ? get<std::uint8_t>(in, 106) : 1;
     info.samples = get<std::uint64_t>(in, 112);
     info.scale = get<double>(in, 120);
     info.bytes = kModelHeaderBytes +
@@ -198,6 +201,7 @@ std::size_t save_model(const QHebb<M, K, S>& learner, std::span<std::byte> out) 
     for (std::size_t i = 0; i < 11; ++i) put<double>(out, 16 + 8 * i, fields[i]);
     put<std::uint8_t>(out, 104, static_cast<std::uint8_t>(p.weighting));
     put<std::uint8_t>(out, 105, p.normalise_columns ? 1 : 0);
+    put<std::uint8_t>(out, 106, static_cast<std::uint8_t>(p.divergence_power));
     put<std::uint64_t>(out, 112, learner.samples());
     put<double>(out, 120, static_cast<double>(learner.scale()));
     const std::size_t d_bytes = learner.raw().size() * sizeof(S);

@@ -11,7 +11,7 @@ namespace solar::learn {
 enum class Weighting : std::uint8_t {
     kNone = 0,        // every active input votes with weight 1
     kCoherence = 1,   // w_j = κ_j^p, κ of the column's strongest 3-channel window
-    kDivergence = 2,  // w_j = KL(column_j / sum ‖ output marginal)
+    kDivergence = 2,  // w_j = KL(column_j / sum ‖ output marginal)^p (Params::divergence_power)
 };
 
 struct Params {
@@ -21,6 +21,7 @@ struct Params {
     double gamma_negative = 0.05;  // rate of negative reinforcement
     Weighting weighting = Weighting::kNone;
     double coherence_power = 4.0;      // p of the coherence weighting
+    int divergence_power = 1;          // p of the divergence weighting, w_j = KL^p (1..8)
     bool normalise_columns = false;    // each input votes with a conditional density
     double marginal_power = 0.0;       // divide the prediction by marginal^power (0 = off)
     double renormalise_below = 1e-12;  // fold the lazy scale back in when it gets this small
@@ -35,8 +36,8 @@ struct Params {
         return in(q, 0.5, 64) && in(gamma, 1e-9, 0.999) && in(gamma_positive, 0, 0.999) &&
                in(gamma_negative, 0, 1) && in(coherence_power, 0, 64) && in(marginal_power, 0, 4) &&
                in(renormalise_below, 1e-200, 1e-3) && in(match_low, 0, 1) && in(match_high, 0, 1) &&
-               in(coherence_low, 0, 1) && in(coherence_high, 0, 1) &&
-               static_cast<std::uint8_t>(weighting) <= 2;
+               in(coherence_low, 0, 1) && in(coherence_high, 0, 1) && divergence_power >= 1 &&
+               divergence_power <= 8 && static_cast<std::uint8_t>(weighting) <= 2;
     }
     friend constexpr bool operator==(const Params&, const Params&) = default;
 };

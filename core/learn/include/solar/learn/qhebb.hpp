@@ -272,7 +272,8 @@ private:
         return lm;
     }
 
-    // w_j: 1, κ_j^p (cached), or KL(p_j ‖ marginal) = Σ p log p − Σ_k p_k log m_k, clamped at 0.
+    // w_j: 1, κ_j^p (cached), or KL(p_j ‖ marginal)^p with KL = Σ p log p − Σ_k p_k log m_k
+    // clamped at 0 (p = divergence_power, a few multiplications).
     [[nodiscard]] S weight_of(int j, const LogMarginal& lm) const noexcept {
         if (params_.weighting != Weighting::kDivergence)
             return weight_[static_cast<std::size_t>(j)];
@@ -281,8 +282,11 @@ private:
         const S* col = &root_[at(0, j)];
         S cross{0};
         for (int k = 0; k < K; ++k) cross += col[k] * lm[static_cast<std::size_t>(k)];
-        const S w = negentropy_[static_cast<std::size_t>(j)] - cross / cs;
-        return w > S{0} ? w : S{0};
+        const S kl = negentropy_[static_cast<std::size_t>(j)] - cross / cs;
+        if (!(kl > S{0})) return S{0};
+        S w = kl;
+        for (int i = 1; i < params_.divergence_power; ++i) w *= kl;
+        return w;
     }
 
     template <class In>
