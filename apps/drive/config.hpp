@@ -87,6 +87,7 @@ static_assert(familiarity_params().valid());
     p.divergence_power = 1;
     return p;
 }
+static_assert(learner_params().valid() && throttle_params().valid());
 // The local regressions (RLS per steering channel): the coefficients may drift by DRIFT x the
 // prior variance per lesson (a random walk), so a changed road or light matters within a few
 // thousand lessons of a channel, not after as long as the car was taught; a channel with little

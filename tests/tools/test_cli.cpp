@@ -168,6 +168,7 @@ TEST(CliExperiment, ForkKeepsBothBranchesWhereAveragingPeersFail) {
     EXPECT_EQ(ij["status"], "ok");
     EXPECT_EQ(ij["inputs"], 15);
     EXPECT_EQ(ij["samples"], 5000);
+    EXPECT_EQ(ij["divergence_power"], 1);  // how its inputs are weighed is part of the model
     // The drive app's model file holds two models, each looked at by --part. Built here behind
     // the pair header ("SDRV", u16 1, u16 0, u32 a, u32 b) from this model and a damaged copy,
     // so the parts can be told apart.

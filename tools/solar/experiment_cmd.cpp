@@ -663,8 +663,8 @@ int run_model_info(const std::string& path, const std::string& part, bool as_jso
             case ln::LoadError::kBadMagic:
                 return std::string("not a solar model (bad magic)");
             case ln::LoadError::kBadVersion:
-                return fmt::format("format version {} (this build reads {})", info.version,
-                                   ln::kModelVersion);
+                return fmt::format("format version {} (this build reads {} to {})", info.version,
+                                   ln::kModelVersionOldest, ln::kModelVersion);
             case ln::LoadError::kBadChecksum:
                 return std::string("CRC-32 mismatch: the file is corrupted");
             case ln::LoadError::kBadParams:
@@ -691,16 +691,18 @@ int run_model_info(const std::string& path, const std::string& part, bool as_jso
                     {"q", info.params.q},
                     {"gamma", info.params.gamma},
                     {"weighting", static_cast<int>(info.params.weighting)},
+                    {"divergence_power", info.params.divergence_power},
                     {"bytes", bytes.size()}};
     if (as_json) {
         std::cout << j.dump() << "\n";
     } else if (info.status == ln::LoadError::kOk) {
         fmt::print(
-            "{}: solar qHebb model v{}, {} inputs x {} outputs, {}, {} samples, q={}, gamma={}, {} "
-            "bytes\n",
+            "{}: solar qHebb model v{}, {} inputs x {} outputs, {}, {} samples, q={}, gamma={}, "
+            "weighting {}, divergence power {}, {} bytes\n",
             path, info.version, info.inputs, info.outputs,
             info.scalar_bytes == 4 ? "float" : "double", info.samples, info.params.q,
-            info.params.gamma, bytes.size());
+            info.params.gamma, static_cast<int>(info.params.weighting),
+            info.params.divergence_power, bytes.size());
     } else {
         std::cerr << path << ": refused: " << reason << "\n";
     }

@@ -177,7 +177,7 @@ bool write_trace_csv(const std::string& path, const dh::SessionResult& r) {
                          p.pose.y_m, drive::to_string(p.mode), p.out_steer, p.stick_steer,
                          p.n_modes, p.chosen);
         for (const float v : p.mode_steer) f << fmt::format(",{:.4f}", v);
-        for (const float v : p.mode_evidence) f << fmt::format(",{:.3f}", v);
+        for (const float v : p.mode_evidence) f << fmt::format(",{:.4g}", v);
         f << fmt::format(",{},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f}\n",
                          p.needs_supervision ? 1 : 0, p.match, p.coherence, p.evidence,
                          p.match_flag, p.match_lost, p.coherence_flag);
@@ -359,7 +359,8 @@ int main(int argc, char** argv) {
        << table << "\nPer scenario: `path.png` (top-down, coloured by mode), `steering.png` "
        << "(steering over time with the chosen mode), `linkage.png` (the steering linkage), "
           "`trace.csv` (every step: pose, mode, "
-       << "steering, the decoded modes, match, coherence and their thresholds).\n";
+       << "steering, the decoded modes and their evidence, match, coherence and their "
+          "thresholds).\n";
     if (json_out) {
         std::cout << report.dump() << "\n";
     } else {

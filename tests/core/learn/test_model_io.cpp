@@ -16,10 +16,11 @@ namespace ch = solar::channels;
 constexpr int kM = 30, kK = 9;
 using Learner = QHebb<kM, kK, float>;
 
-std::unique_ptr<Learner> trained() {
+std::unique_ptr<Learner> trained(int divergence_power = 1) {
     auto l = std::make_unique<Learner>();
     Params p;
     p.weighting = Weighting::kDivergence;
+    p.divergence_power = divergence_power;
     p.q = 3.5;
     l->reset(p);
     const ch::Encoder<ch::Cos2Basis, ch::LinearLayout<float, 10>> in({0.f, 1.f});
@@ -73,15 +74,16 @@ std::vector<std::byte> patched(std::vector<std::byte> file, std::size_t at, T va
 }
 
 TEST(ModelIo, TheDivergencePowerIsKeptAndAVersion2FileMeansPower1) {
-    auto cubed = trained();
-    Params p = cubed->params();
-    p.divergence_power = 3;
-    cubed->reset(p);
+    const auto cubed = trained(3);
     const auto file = bytes_of(*cubed);
     auto b = std::make_unique<Learner>();
     auto scratch = std::make_unique<ModelScratch<kM, kK, float>>();
     ASSERT_EQ(load_model(*b, file, *scratch), LoadError::kOk);
     EXPECT_EQ(b->params().divergence_power, 3);
+    EXPECT_EQ(bytes_of(*b), file);
+    for (int j = 0; j < kM; ++j)  // weighs its inputs as the learner that wrote it
+        EXPECT_NEAR(cubed->column_weight(j), b->column_weight(j),
+                    1e-4f * (1 + cubed->column_weight(j)));
     EXPECT_EQ(inspect_model(file).params.divergence_power, 3);
 
     // A version 2 file (before the power was stored: 0 at byte 106) was written by a learner
@@ -89,7 +91,9 @@ TEST(ModelIo, TheDivergencePowerIsKeptAndAVersion2FileMeansPower1) {
     auto v2 = patched(patched(bytes_of(*trained()), 4, std::uint16_t{2}), 106, std::uint8_t{0});
     ASSERT_EQ(load_model(*b, v2, *scratch), LoadError::kOk);
     EXPECT_EQ(b->params().divergence_power, 1);
-    EXPECT_EQ(inspect_model(v2).version, 2);
+    const ModelInfo info = inspect_model(v2);
+    EXPECT_EQ(info.status, LoadError::kOk);
+    EXPECT_EQ(info.params.divergence_power, 1);
 }
 
 TEST(ModelIo, EachDamageIsRefusedWithItsOwnErrorAndTheLearnerIsUnchanged) {
