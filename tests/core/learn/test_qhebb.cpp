@@ -219,11 +219,13 @@ TEST(QHebbBadInput, NanAndInfFeaturesNeverReachTheLinkage) {
     EXPECT_EQ(learner->params().q, 4.0);
 }
 
-std::unique_ptr<Learner> divergence_learner() {
+template <class L = Learner>
+std::unique_ptr<L> divergence_learner(int power = 1) {
     Params p;
     p.weighting = Weighting::kDivergence;
-    auto learner = std::make_unique<Learner>();
-    learner->reset(p);
+    p.divergence_power = power;
+    auto learner = std::make_unique<L>();
+    EXPECT_TRUE(learner->reset(p));
     return learner;
 }
 
@@ -296,11 +298,7 @@ DenseQHebb dense_of(const Learner& l) {
 TEST(QHebbWeighting, DivergenceWeightsAreTheKlDivergenceFromTheCurrentMarginal) {
     // To the power divergence_power: 1 is the divergence itself, 3 its cube.
     for (const int power : {1, 3}) {
-        Params p;
-        p.weighting = Weighting::kDivergence;
-        p.divergence_power = power;
-        auto learner = std::make_unique<Learner>();
-        ASSERT_TRUE(learner->reset(p));
+        auto learner = divergence_learner(power);
         laps_then_constant_left(*learner);
         const DenseQHebb ref = dense_of(*learner);
         int columns = 0;
@@ -331,11 +329,7 @@ TEST(QHebbWeighting, TheCubedDivergenceLetsAFewSpecificInputsOutvoteManyGenericO
     };
     std::vector<double> chosen;
     for (const int power : {1, 3}) {
-        Params p;
-        p.weighting = Weighting::kDivergence;
-        p.divergence_power = power;
-        auto learner = std::make_unique<Wide>();
-        ASSERT_TRUE(learner->reset(p));
+        auto learner = divergence_learner<Wide>(power);
         std::mt19937_64 rng(8);
         std::uniform_real_distribution<double> unit(-0.5, 0.5);
         for (int n = 0; n < 3000; ++n) {
