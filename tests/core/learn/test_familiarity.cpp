@@ -66,6 +66,35 @@ TEST(Familiarity, TheThresholdsAreQuantilesOfTheTaughtViews) {
     EXPECT_GE(t.coherence_flag, 0.0119 / p.flag_factor / 1.19 * 0.99);
 }
 
+TEST(Familiarity, TheCoherenceMayHaveAFactorOfItsOwnWhichAFileDoesNotKeep) {
+    // The same views as above: with coherence_factor 3 the coherence is flagged below a third
+    // of its reference, the match as before; a file saved with the default factor loads into a
+    // learner with factor 3 and is read with 3. Factors below 1 or above 64 are invalid (0
+    // means flag_factor).
+    FamiliarityParams p3;
+    p3.coherence_factor = 3;
+    ASSERT_TRUE(p3.valid());
+    Fam f, g(p3);
+    teach(f, 3000, 0.90f, 0.98f, 0.002f, 0.2f, 2);
+    teach(g, 3000, 0.90f, 0.98f, 0.002f, 0.2f, 2);
+    const auto a = f.thresholds(kMatchLow, kCoherenceLow),
+               b = g.thresholds(kMatchLow, kCoherenceLow);
+    EXPECT_EQ(a.match_flag, b.match_flag);
+    EXPECT_EQ(a.match_lost, b.match_lost);
+    EXPECT_NEAR(static_cast<double>(b.coherence_flag),
+                static_cast<double>(a.coherence_flag) * p3.flag_factor / 3, 1e-7);
+    File buf{};
+    ASSERT_EQ(save_familiarity(f, buf), buf.size());
+    Fam h(p3);
+    ASSERT_EQ(load_familiarity(h, buf), LoadError::kOk);
+    EXPECT_EQ(h.thresholds(kMatchLow, kCoherenceLow).coherence_flag, b.coherence_flag);
+    for (const double bad : {0.5, 65.0, -1.0}) {
+        FamiliarityParams q;
+        q.coherence_factor = bad;
+        EXPECT_FALSE(q.valid()) << bad;
+    }
+}
+
 TEST(Familiarity, AFewOddFramesDoNotMoveIt) {
     Fam f;
     teach(f, 3000, 0.85f, 0.95f, 0.002f, 0.3f, 3);

@@ -349,6 +349,36 @@ TEST(QHebbWeighting, TheCubedDivergenceLetsAFewSpecificInputsOutvoteManyGenericO
     EXPECT_NEAR(chosen[1], 0.8, 0.15);  // cubed: the obstacle's lesson
 }
 
+TEST(QHebbWeighting, APredictionWithAnotherPowerIsThatOfALearnerWithIt) {
+    // The same lessons in a power-3 and a power-1 learner: asked with power 1, the cubed one
+    // predicts exactly what the plain one does, and the reverse; a power outside 1..8 is
+    // refused (û = 0), and set_divergence_power changes what predict uses from then on.
+    auto cubed = divergence_learner(3);
+    auto plain = divergence_learner(1);
+    for (Learner* l : {cubed.get(), plain.get()}) laps_then_constant_left(*l);
+    const auto v = features({0.3, 0.7, 0.15, 0.5});
+    Learner::Output a, b;
+    ASSERT_TRUE(cubed->predict(v, a, 1));
+    ASSERT_TRUE(plain->predict(v, b));
+    EXPECT_EQ(a, b);
+    ASSERT_TRUE(plain->predict(v, a, 3));
+    ASSERT_TRUE(cubed->predict(v, b));
+    EXPECT_EQ(a, b);
+    ASSERT_TRUE(plain->predict(v, b, 1));
+    EXPECT_NE(a, b);  // the power changes the vote here
+    for (const int bad : {0, 9, -1}) {
+        EXPECT_FALSE(cubed->predict(v, a, bad)) << bad;
+        EXPECT_TRUE(a.isZero()) << bad;
+        EXPECT_FALSE(cubed->set_divergence_power(bad)) << bad;
+    }
+    EXPECT_EQ(cubed->params().divergence_power, 3);
+    ASSERT_TRUE(cubed->set_divergence_power(1));
+    EXPECT_EQ(cubed->params().divergence_power, 1);
+    ASSERT_TRUE(cubed->predict(v, a));
+    ASSERT_TRUE(plain->predict(v, b));
+    EXPECT_EQ(a, b);
+}
+
 TEST(QHebbWeighting, WeightedPredictionsEqualTheDenseReference) {
     for (const Weighting w : {Weighting::kDivergence, Weighting::kCoherence}) {
         Params p;

@@ -20,11 +20,16 @@ struct FamiliarityParams {
     // ones do not move it).
     double share = 0.05;
     // Unsure (the flag) beyond flag_factor x the reference (mismatch above it, coherence
-    // below the reference / flag_factor); lost beyond lost_factor x its mismatch. Neither is
+    // below the reference / flag_factor, unless coherence_factor); lost beyond lost_factor x
+    // its mismatch. Neither is
     // ever stricter than the absolute match_low and coherence_low: a road whose taught views
     // match worse lowers the bars, none raises them.
     double flag_factor = 2.0;
     double lost_factor = 3.0;
+    // The coherence is flagged below its reference / coherence_factor (0: / flag_factor). How
+    // the histograms are read, not how they were made: familiarity files do not keep it, a
+    // loaded one is read with the learner's. (operator== compares it like every field.)
+    double coherence_factor = 0.0;
     // ... nor laxer than these floors, whatever was taught or loaded: a car taught on views it
     // never matched (or given such a file) still asks and still stops.
     double flag_floor = 0.7;        // of the match flag threshold
@@ -39,6 +44,7 @@ struct FamiliarityParams {
 
     [[nodiscard]] constexpr bool valid() const noexcept {
         return share > 0 && share < 0.5 && flag_factor >= 1 && lost_factor >= flag_factor &&
+               (coherence_factor == 0 || (coherence_factor >= 1 && coherence_factor <= 64)) &&
                lost_factor <= 64 && lost_floor >= 0 && flag_floor >= lost_floor && flag_floor < 1 &&
                coherence_floor >= 0 && coherence_floor < 1 && forget > 0 && forget < 0.5 &&
                min_lessons >= 1;
@@ -144,7 +150,9 @@ public:
         t.match_flag = between(S{1} - flag * mis, static_cast<S>(params_.flag_floor), match_low);
         t.match_lost = between(S{1} - static_cast<S>(params_.lost_factor) * mis,
                                static_cast<S>(params_.lost_floor), match_low);
-        t.coherence_flag = between(coherence_.lower(share) / flag,
+        const auto coherence_factor =
+            params_.coherence_factor > 0 ? static_cast<S>(params_.coherence_factor) : flag;
+        t.coherence_flag = between(coherence_.lower(share) / coherence_factor,
                                    static_cast<S>(params_.coherence_floor), coherence_low);
         t.relative = true;
         return t;

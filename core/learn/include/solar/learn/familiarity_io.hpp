@@ -21,6 +21,9 @@ namespace solar::learn {
 //   80 bins scalars: the mismatch histogram, then bins scalars: the coherence histogram
 //      (finite, >= 0)
 //   end u32 CRC-32 of every byte before it
+// A file whose parameters differ from the learner's is refused, except coherence_factor,
+// which is not kept: it only says how the histograms are read, and a loaded file is read with
+// the learner's.
 inline constexpr std::array<char, 4> kFamiliarityMagic{'S', 'F', 'A', 'M'};
 inline constexpr std::uint16_t kFamiliarityVersion = 1;
 inline constexpr std::size_t kFamiliarityHeaderBytes = 80;

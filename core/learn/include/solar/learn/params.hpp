@@ -14,6 +14,8 @@ enum class Weighting : std::uint8_t {
     kDivergence = 2,  // w_j = KL(column_j / sum ‖ output marginal)^p (Params::divergence_power)
 };
 
+inline constexpr int kMaxDivergencePower = 8;  // Params::divergence_power is 1..this
+
 struct Params {
     double q = 4.0;                // qHebb power: 1 averages, large q tends to a maximum
     double gamma = 0.05;           // forgetting/learning rate of a demonstration
@@ -37,7 +39,7 @@ struct Params {
                in(gamma_negative, 0, 1) && in(coherence_power, 0, 64) && in(marginal_power, 0, 4) &&
                in(renormalise_below, 1e-200, 1e-3) && in(match_low, 0, 1) && in(match_high, 0, 1) &&
                in(coherence_low, 0, 1) && in(coherence_high, 0, 1) && divergence_power >= 1 &&
-               divergence_power <= 8 && static_cast<std::uint8_t>(weighting) <= 2;
+               divergence_power <= kMaxDivergencePower && static_cast<std::uint8_t>(weighting) <= 2;
     }
     friend constexpr bool operator==(const Params&, const Params&) = default;
 };

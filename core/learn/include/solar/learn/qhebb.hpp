@@ -112,6 +112,13 @@ public:
     }
 
     [[nodiscard]] const Params& params() const noexcept { return params_; }
+    // Another divergence power from now on (1..8; false and no change otherwise). It only
+    // weighs the inputs at prediction time: what was learned stays as it is.
+    bool set_divergence_power(int p) noexcept {
+        if (p < 1 || p > kMaxDivergencePower) return false;
+        params_.divergence_power = p;
+        return true;
+    }
     [[nodiscard]] std::uint64_t samples() const noexcept { return samples_; }
     [[nodiscard]] std::uint64_t rejected() const noexcept { return rejected_; }
     [[nodiscard]] std::uint64_t renormalisations() const noexcept { return renormalisations_; }
@@ -157,12 +164,20 @@ public:
     // always been the same), every input votes with weight 1 instead of û being empty.
     template <class In>
     bool predict(const In& v, Output& u) const noexcept {
+        return predict(v, u, params_.divergence_power);
+    }
+    // The same with the divergence raised to another power (1..8) for this prediction only,
+    // e.g. the plain divergence where a prior will pick among the modes. False (and û = 0)
+    // for a power outside 1..8 as well.
+    template <class In>
+    bool predict(const In& v, Output& u, int divergence_power) const noexcept {
         u.setZero();
-        if (!v.valid) return false;
+        if (!v.valid || divergence_power < 1 || divergence_power > kMaxDivergencePower)
+            return false;
         const LogMarginal lm = log_marginal();
-        accumulate_prediction(v, u, true, lm);
+        accumulate_prediction(v, u, true, lm, divergence_power);
         if (params_.weighting != Weighting::kNone && !(u.sum() > S{0}))
-            accumulate_prediction(v, u, false, lm);
+            accumulate_prediction(v, u, false, lm, divergence_power);
         if (!params_.normalise_columns) u *= power_.root(s_);
         if (params_.marginal_power > 0) {
             S total{0};
@@ -237,7 +252,9 @@ public:
         return r * r * gram_[static_cast<std::size_t>(k * K + l)];
     }
     // The weight input j votes with now (for divergence weighting: against today's marginal).
-    [[nodiscard]] S column_weight(int j) const noexcept { return weight_of(j, log_marginal()); }
+    [[nodiscard]] S column_weight(int j) const noexcept {
+        return weight_of(j, log_marginal(), params_.divergence_power);
+    }
 
     // Raw state for model files: D (column-major, K per column), and its scale.
     [[nodiscard]] const std::array<S, static_cast<std::size_t>(K) * M>& raw() const noexcept {
@@ -272,9 +289,9 @@ private:
         return lm;
     }
 
-    // w_j: 1, κ_j^p (cached), or KL(p_j ‖ marginal)^p with KL = Σ p log p − Σ_k p_k log m_k
-    // clamped at 0 (p = divergence_power, a few multiplications).
-    [[nodiscard]] S weight_of(int j, const LogMarginal& lm) const noexcept {
+    // w_j: 1, κ_j^p (cached), or KL(p_j ‖ marginal)^power with KL = Σ p log p − Σ_k p_k log
+    // m_k clamped at 0 (a few multiplications).
+    [[nodiscard]] S weight_of(int j, const LogMarginal& lm, int power) const noexcept {
         if (params_.weighting != Weighting::kDivergence)
             return weight_[static_cast<std::size_t>(j)];
         const S cs = colsum_[static_cast<std::size_t>(j)];
@@ -285,17 +302,18 @@ private:
         const S kl = negentropy_[static_cast<std::size_t>(j)] - cross / cs;
         if (!(kl > S{0})) return S{0};
         S w = kl;
-        for (int i = 1; i < params_.divergence_power; ++i) w *= kl;
+        for (int i = 1; i < power; ++i) w *= kl;
         return w;
     }
 
     template <class In>
-    void accumulate_prediction(const In& v, Output& u, bool weighted,
-                               const LogMarginal& lm) const noexcept {
+    void accumulate_prediction(const In& v, Output& u, bool weighted, const LogMarginal& lm,
+                               int power) const noexcept {
         u.setZero();
         for (int e = 0; e < v.count; ++e) {
             const int j = v.index[static_cast<std::size_t>(e)];
-            S f = (weighted ? weight_of(j, lm) : S{1}) * v.value[static_cast<std::size_t>(e)];
+            S f =
+                (weighted ? weight_of(j, lm, power) : S{1}) * v.value[static_cast<std::size_t>(e)];
             if (params_.normalise_columns) {
                 const S cs = colsum_[static_cast<std::size_t>(j)];
                 if (!(cs > S{0})) continue;
