@@ -81,6 +81,9 @@ struct PairReport {
     // The familiarity likewise (absent from version 1 and 2 files: it starts empty).
     learn::LoadError familiarity_error = learn::LoadError::kOk;
     bool familiarity_loaded = false;
+    // A model taught with another divergence power was taken with the build's (its
+    // familiarity then starts empty).
+    bool power_adopted = false;
     // False when the file under kModelName could not be read or, refused, not be put aside:
     // saving would overwrite it, so the car must not save.
     bool may_save = true;
@@ -147,14 +150,22 @@ struct PairParts {
 
 namespace detail {
 // A learner's model from `blob`, refused if its parameters are not the build's (thresholds
-// and rates are the program's, not the file's). The caller empties the brain on any refusal.
+// and rates are the program's, not the file's). A file that differs only in the divergence's
+// power is taken and predicts with the build's (`adopted` set): the power weighs the inputs at
+// prediction time, what was learned is the same (a car taught before the cube keeps its
+// lessons). The caller empties the brain on any refusal.
 template <int M, int K, num::Real T>
 learn::LoadError load_checked(learn::QHebb<M, K, T>& learner, std::span<const std::byte> blob,
-                              learn::ModelScratch<M, K, T>& scratch,
-                              const learn::Params& build) noexcept {
+                              learn::ModelScratch<M, K, T>& scratch, const learn::Params& build,
+                              bool& adopted) noexcept {
+    adopted = false;
     const learn::LoadError e = learn::load_model(learner, blob, scratch);
-    if (e == learn::LoadError::kOk && !(learner.params() == build))
-        return learn::LoadError::kParamsDiffer;
+    if (e != learn::LoadError::kOk) return e;
+    learn::Params file = learner.params();
+    file.divergence_power = build.divergence_power;
+    if (!(file == build)) return learn::LoadError::kParamsDiffer;
+    adopted = learner.params().divergence_power != build.divergence_power;
+    learner.set_divergence_power(build.divergence_power);
     return e;
 }
 }  // namespace detail
@@ -174,10 +185,12 @@ PairReport load_models(S& storage, std::string_view name, Brain& b) noexcept {
         const PairParts parts = split_models({b.buffer.data(), size});
         steer_error = throttle_error = parts.error;
         if (parts.error == learn::LoadError::kOk) {
+            bool steer_adopted = false, throttle_adopted = false;
             steer_error = detail::load_checked(b.steer, parts.steer, b.steer_scratch,
-                                               config::learner_params());
+                                               config::learner_params(), steer_adopted);
             throttle_error = detail::load_checked(b.throttle, parts.throttle, b.throttle_scratch,
-                                                  config::throttle_params());
+                                                  config::throttle_params(), throttle_adopted);
+            r.power_adopted = steer_adopted || throttle_adopted;
             if (!parts.regression.empty()) {
                 r.regression_error = learn::load_regression(b.regression, parts.regression);
                 r.regression_loaded = r.regression_error == learn::LoadError::kOk;
@@ -185,6 +198,12 @@ PairReport load_models(S& storage, std::string_view name, Brain& b) noexcept {
             if (!parts.familiarity.empty()) {
                 r.familiarity_error = learn::load_familiarity(b.familiarity, parts.familiarity);
                 r.familiarity_loaded = r.familiarity_error == learn::LoadError::kOk;
+                // Its histograms hold coherences and matches of the other power's votes: the
+                // absolute thresholds apply until the person has taught again.
+                if (r.familiarity_loaded && r.power_adopted) {
+                    b.familiarity.reset();
+                    r.familiarity_loaded = false;
+                }
             }
         }
         if (steer_error == learn::LoadError::kOk && throttle_error == learn::LoadError::kOk &&

@@ -35,8 +35,14 @@ using SteerRegression = learn::LocalRegression<kSteerChannels, Features::kRegres
 // per linkage element; KL weighting lets the road's edges outvote the uniform grass. Its cube
 // (divergence_power 3) lets the few cells where an obstacle or the verge shows outvote the
 // hundreds that look as they always do (solar-drive runs, README: obstacles_straight 55 -> 1
-// interventions, pave_sand 28 -> 0, the obstacle course 15 -> 4), but on the fork's seed 1 it
-// loses the taught branch at the split (2 interventions, 1 s off-road): not yet the default.
+// interventions, pave_sand 28 -> 0, the obstacle course 15 -> 4). At a fork the cube leaves
+// one weak mode, on the side the car has drifted to (the trunk's cells outvote the split's
+// two-way ones; seed 1: 2 interventions, 1 s off-road), so where a route prior picks among
+// the modes the steering votes with the plain divergence (kPriorDivergencePower): seeds 1-7
+// take 0 interventions. That is any route prior, straight on included, for as long as the
+// navigator keeps it set (a prior left set loses the cube's obstacle passing), and teach
+// frames under a prior give the self-assessment's histograms the plain vote's coherence.
+inline constexpr int kPriorDivergencePower = 1;
 [[nodiscard]] constexpr learn::Params learner_params() noexcept {
     learn::Params p;
     p.q = 4;
@@ -44,10 +50,11 @@ using SteerRegression = learn::LocalRegression<kSteerChannels, Features::kRegres
     p.gamma_positive = 0.01;
     p.gamma_negative = 0.02;
     p.weighting = learn::Weighting::kDivergence;
-    p.divergence_power = 1;
-    // Measured in solar-drive runs: on familiar road the match stays above 0.95 and the
-    // chosen mode's coherence above 0.02 (a fork's two modes make it low by themselves);
-    // under unfamiliar light the match falls to 0.7-0.9.
+    p.divergence_power = 3;
+    // Measured in solar-drive runs with the plain divergence (not yet again with the cube;
+    // after the first 300 taught frames the relative thresholds apply instead): on familiar
+    // road the match stays above 0.95 and the chosen mode's coherence above 0.02 (a fork's
+    // two modes make it low by themselves); under unfamiliar light the match falls to 0.7-0.9.
     p.match_low = 0.9;
     p.coherence_low = 0.01;
     // Sure enough to learn from its own steering (when self-reinforcement is on): the median
@@ -58,18 +65,20 @@ using SteerRegression = learn::LocalRegression<kSteerChannels, Features::kRegres
 }
 // Self-assessment relative to experience (learn::Familiarity), over the last ~1,000 frames the
 // person drove once the learner had 300 lessons: the flag is up where the mismatch (1 - match)
-// is 2 x what 5 % of them exceeded, or the coherence 1/2 of what 5 % undercut; lost (the
-// failsafe after 1 s) at 3 x that mismatch. Never stricter than match_low and coherence_low
-// above (which apply alone until then) and never laxer than the floors below. Measured in
-// solar-drive --suite runs (README): the match on taught road is 0.90-0.999 depending on the
-// ground and the camera, so 0.9 stood the car still on photographed ground; stricter-than-
-// absolute thresholds caught more take-overs but changed the fork-without-priors runs (seed 2:
-// 2 -> 9 interventions), so they are capped.
+// is 2 x what 5 % of them exceeded, or the coherence 1/3 of what 5 % undercut; lost (the
+// failsafe after 1 s) at 3 x that mismatch. (1/2 of the coherence with the cubed divergence:
+// bend entries, where the vote is one broad plateau, flagged narrow 10.9 % of the time.) Never
+// stricter than match_low and coherence_low above (which apply alone until then) and never laxer
+// than the floors below. Measured in solar-drive --suite runs (README): the match on taught road is
+// 0.90-0.999 depending on the ground and the camera, so 0.9 stood the car still on photographed
+// ground; stricter-than-absolute thresholds caught more take-overs but changed the
+// fork-without-priors runs (seed 2: 2 -> 9 interventions), so they are capped.
 [[nodiscard]] constexpr learn::FamiliarityParams familiarity_params() noexcept {
     learn::FamiliarityParams p;
     p.share = 0.05;
     p.flag_factor = 2.0;
     p.lost_factor = 3.0;
+    p.coherence_factor = 3.0;
     p.flag_floor = 0.87;
     p.lost_floor = 0.85;
     p.coherence_floor = 5e-4;

@@ -105,8 +105,9 @@ struct BootReport {
     bool regression_loaded = false;
     learn::LoadError familiarity_error = learn::LoadError::kOk;
     bool familiarity_loaded = false;
-    bool may_save = true;      // false: the model file could not be read or put aside
-    std::string_view refused;  // why the car will not arm (a bad configuration); empty: it may
+    bool power_adopted = false;  // as PairReport
+    bool may_save = true;        // false: the model file could not be read or put aside
+    std::string_view refused;    // why the car will not arm (a bad configuration); empty: it may
     [[nodiscard]] bool ok() const noexcept { return refused.empty(); }
 };
 
@@ -155,6 +156,7 @@ public:
         r.regression_loaded = models.regression_loaded;
         r.familiarity_error = models.familiarity_error;
         r.familiarity_loaded = models.familiarity_loaded;
+        r.power_adopted = models.power_adopted;
         r.may_save = may_save_ = models.may_save;
         last_frame_ns_ = d_.clock.now_ns();  // the camera's silence is counted from boot
         last_save_ns_ = last_frame_ns_;
@@ -382,7 +384,6 @@ private:
 
     void predict(StepRecord& r) noexcept {
         channels::Dense<config::Scalar, config::kSteerChannels> u;
-        if (!b_.steer.predict(b_.features.input, u)) return;
         std::optional<channels::Dense<config::Scalar, config::kSteerChannels>> prior;
         if (route_ == can::RoutePrior::kLeft)
             prior = learn::prior_side(steer_enc_.layout(), false, 0.f,
@@ -392,6 +393,13 @@ private:
                                       static_cast<float>(s_.prior_softness));
         else if (route_ == can::RoutePrior::kStraight)
             prior = learn::prior_towards(steer_enc_.layout(), 0.f, 0.3f);
+        // Where a route prior will pick among the modes, the vote keeps them all (the plain
+        // divergence); elsewhere the learner's own power lets the most specific inputs decide
+        // (config.hpp).
+        if (!b_.steer.predict(
+                b_.features.input, u,
+                prior ? config::kPriorDivergencePower : b_.steer.params().divergence_power))
+            return;
         const auto sel =
             learn::select_mode<config::kModes>(steer_enc_.layout(), u, prior ? &*prior : nullptr);
         if (!sel.ok()) return;

@@ -116,6 +116,7 @@ json to_json(const dh::SessionResult& r, const Thresholds& t, const std::string&
                 {"may_save", r.boot.may_save},
                 {"regressions_loaded", r.boot.regression_loaded},
                 {"familiarity_loaded", r.boot.familiarity_loaded},
+                {"divergence_power_adopted", r.boot.power_adopted},
                 {"failsafe_steps", r.failsafe_steps},
                 {"saves_blocked", r.counters.saves_blocked},
                 {"save_failures", r.counters.save_failures},

@@ -102,8 +102,9 @@ TEST(ClosedLoop, WithoutRoutePriorsTheCarTakesABranchButNeverGoesBetweenThem) {
 
 TEST(ClosedLoop, ObstaclesAreNeverHitAndTheCarPassesMostOnItsOwn) {
     // Four obstacles a lap. The person watching takes over when the car heads for one; none
-    // may be touched, by either driver. Today the person still steps in 13-18 times in 10 laps
-    // (autonomy 76-83 %; issue [6] is to raise it): bounded here so it cannot get worse.
+    // may be touched, by either driver. Today the person still steps in 4, 4 and 16 times in
+    // 10 laps (autonomy 78-95 %; 13-18 before the steering's divergence was cubed; issue [6] is
+    // to bring it to 0): bounded here so it cannot get worse.
     for (const auto& seed : kSeeds) {
         const dh::SessionResult r = drive("obstacle", seed, 10);
         ASSERT_TRUE(r.error.empty()) << r.error;

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -341,6 +342,7 @@ TEST(DriveLoop, SelfReinforcementLearnsOnlyFromConfidentAutonomousSteps) {
         car.run_until(30);
         const std::uint64_t samples0 = brain().steer.samples();
         const std::uint64_t lessons0 = car.loop->counters().lessons;
+        const std::uint64_t self0 = car.loop->counters().self_reinforcements;
         int confident = 0;
         while (car.dev->sim.now_s() < 50) {
             const StepRecord r = car.step();
@@ -353,7 +355,7 @@ TEST(DriveLoop, SelfReinforcementLearnsOnlyFromConfidentAutonomousSteps) {
                 ++confident;
             }
         }
-        const std::uint64_t self = car.loop->counters().self_reinforcements;
+        const std::uint64_t self = car.loop->counters().self_reinforcements - self0;
         EXPECT_EQ(self, static_cast<std::uint64_t>(confident));
         // Every update of the linkage is a lesson or a self-reinforcement.
         EXPECT_EQ(brain().steer.samples() - samples0,
@@ -488,6 +490,59 @@ TEST(DriveLoop, AVersionTwoModelFileStillLoadsWithEmptyFamiliarity) {
     const StepRecord r = car.step();
     EXPECT_FALSE(r.familiarity_relative);  // the absolute thresholds, until it is taught again
     EXPECT_EQ(r.match_lost, static_cast<float>(config::learner_params().match_low));
+}
+
+TEST(DriveLoop, AModelTaughtWithThePlainDivergenceLoadsAndPredictsWithTheCube) {
+    // A file from before the steering's divergence was cubed: the same lessons, power 1 in
+    // its header. The power only weighs the inputs at prediction time, so the car keeps what
+    // it learned and votes with the build's power (its familiarity, made of the other power's
+    // votes, starts empty); any other parameter still refuses it.
+    const std::string dir = taught_storage("power1", 25);
+    const std::vector<char> cubed = model_file(dir);
+    const auto steer_bytes =
+        learn::model_bytes<config::kInputs, config::kSteerChannels, config::Scalar>();
+    const auto with_steer_byte = [&](std::size_t at, char value) {
+        std::vector<char> f = cubed;
+        char* blob = f.data() + kPairHeaderBytes;
+        blob[at] = value;
+        const std::uint32_t crc = learn::crc32(
+            std::span<const std::byte>(reinterpret_cast<const std::byte*>(blob), steer_bytes - 4));
+        std::memcpy(blob + steer_bytes - 4, &crc, 4);
+        return f;
+    };
+    ASSERT_EQ(cubed[kPairHeaderBytes + 106], 3);
+    StepRecord as_saved;
+    {
+        Car car("loop", 1e9, 120, {}, dir);
+        ASSERT_EQ(car.boot.steer.state, ModelState::kLoaded);
+        EXPECT_FALSE(car.boot.power_adopted);
+        EXPECT_TRUE(car.boot.familiarity_loaded);
+        as_saved = car.step();
+        ASSERT_TRUE(as_saved.predicted);
+    }
+    replace_model_file(dir, with_steer_byte(106, 1));
+    {
+        Car car("loop", 1e9, 120, {}, dir);
+        ASSERT_EQ(car.boot.steer.state, ModelState::kLoaded);
+        EXPECT_TRUE(car.boot.power_adopted);
+        EXPECT_EQ(brain().steer.params().divergence_power,
+                  config::learner_params().divergence_power);
+        EXPECT_GT(brain().steer.samples(), 500u);
+        // Its familiarity was made of the other power's votes: it starts again.
+        EXPECT_FALSE(car.boot.familiarity_loaded);
+        EXPECT_EQ(brain().familiarity.lessons(), 0u);
+        // The same first step as the file it was patched from: the same vote, the cubed one.
+        const StepRecord r = car.step();
+        ASSERT_TRUE(r.predicted);
+        EXPECT_EQ(r.n_modes, as_saved.n_modes);
+        EXPECT_EQ(r.mode_steer, as_saved.mode_steer);
+        EXPECT_EQ(r.mode_evidence, as_saved.mode_evidence);
+    }
+    // The same file with another weighting (byte 104) is another model: refused, kept aside.
+    replace_model_file(dir, with_steer_byte(104, 1));
+    Car car("loop", 1e9, 120, {}, dir);
+    EXPECT_EQ(car.boot.steer.state, ModelState::kRefused);
+    EXPECT_TRUE(std::filesystem::exists(dir + "/drive.model.rejected-1"));
 }
 
 TEST(DriveLoop, TheSelfAssessmentsReferenceSurvivesAReboot) {

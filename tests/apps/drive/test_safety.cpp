@@ -190,14 +190,18 @@ void expect_lost_car_failsafes_within_bound(const std::string& dir, const std::s
 
 TEST(Safety, ALostCarFailsafesWithinItsBound) {
     // Taught on the loop's asphalt among grass, switched on on the same shape of road in
-    // concrete among sand, under shadow bands and exposure drift (a view it has never seen).
+    // dirt among sand, under shadow bands and exposure drift (a view it has never seen, which
+    // its self-assessment recognises as such: match 0.79-0.83). Concrete among sand, which
+    // this test drove on before, is never seen either, but the self-assessment does not tell
+    // it (match 0.88-0.98 against 0.9: the README's safety limit): a car was lost there only
+    // in 1-s dips of the match, and one that keeps to the road better (the cubed divergence)
+    // not at all, which tested the steering, not the failsafe bound.
     // Its taught views matched better than match_low, so that is its lost threshold. (Asphalt
     // under the shadows alone no longer loses it for 1 s: its regressions are kept across the
     // reboot since [5].)
     const std::string dir = taught_storage("harsh-unsure", 25);
     expect_lost_car_failsafes_within_bound(
-        dir,
-        regrounded("lighting", dir, {{"\"asphalt\"", "\"concrete\""}, {"\"grass\"", "\"sand\""}}),
+        dir, regrounded("lighting", dir, {{"\"asphalt\"", "\"dirt\""}, {"\"grass\"", "\"sand\""}}),
         false);
 }
 
