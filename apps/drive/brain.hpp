@@ -212,7 +212,7 @@ PairReport load_models(S& storage, std::string_view name, Brain& b) noexcept {
             r.steer.state = r.throttle.state = ModelState::kLoaded;
             return r;
         }
-        r.regression_loaded = r.familiarity_loaded = false;
+        r.regression_loaded = r.familiarity_loaded = r.power_adopted = false;
         b.reset();  // one of them may have loaded: a pair or nothing
     } else if (st == hal::Status::kOverflow) {
         b.reset();

@@ -58,7 +58,8 @@ inline constexpr int kPriorDivergencePower = 1;
     p.match_low = 0.9;
     p.coherence_low = 0.01;
     // Sure enough to learn from its own steering (when self-reinforcement is on): the median
-    // match on a familiar loop is 0.99 and the median coherence 0.23 (obstacle: 0.96 / 0.03).
+    // match on a familiar loop is 0.99 and the median coherence 0.23 (obstacle: 0.96 / 0.03;
+    // measured with the plain divergence too).
     p.match_high = 0.98;
     p.coherence_high = 0.15;
     return p;
@@ -67,7 +68,8 @@ inline constexpr int kPriorDivergencePower = 1;
 // person drove once the learner had 300 lessons: the flag is up where the mismatch (1 - match)
 // is 2 x what 5 % of them exceeded, or the coherence 1/3 of what 5 % undercut; lost (the
 // failsafe after 1 s) at 3 x that mismatch. (1/2 of the coherence with the cubed divergence:
-// bend entries, where the vote is one broad plateau, flagged narrow 10.9 % of the time.) Never
+// bend entries, where the vote is one broad plateau, flagged narrow 10.9 % of the time; at
+// 1/3 3.2 %.) Never
 // stricter than match_low and coherence_low above (which apply alone until then) and never laxer
 // than the floors below. Measured in solar-drive --suite runs (README): the match on taught road is
 // 0.90-0.999 depending on the ground and the camera, so 0.9 stood the car still on photographed

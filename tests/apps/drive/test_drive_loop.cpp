@@ -497,7 +497,7 @@ TEST(DriveLoop, AModelTaughtWithThePlainDivergenceLoadsAndPredictsWithTheCube) {
     // its header. The power only weighs the inputs at prediction time, so the car keeps what
     // it learned and votes with the build's power (its familiarity, made of the other power's
     // votes, starts empty); any other parameter still refuses it.
-    const std::string dir = taught_storage("power1", 25);
+    const std::string dir = taught_storage("adopted-power", 25);
     const std::vector<char> cubed = model_file(dir);
     const auto steer_bytes =
         learn::model_bytes<config::kInputs, config::kSteerChannels, config::Scalar>();
@@ -537,6 +537,11 @@ TEST(DriveLoop, AModelTaughtWithThePlainDivergenceLoadsAndPredictsWithTheCube) {
         EXPECT_EQ(r.n_modes, as_saved.n_modes);
         EXPECT_EQ(r.mode_steer, as_saved.mode_steer);
         EXPECT_EQ(r.mode_evidence, as_saved.mode_evidence);
+        // ... which the file's own power would not have given on this frame.
+        config::SteerLearner::Output cubed_vote, plain_vote;
+        ASSERT_TRUE(brain().steer.predict(brain().features.input, cubed_vote));
+        ASSERT_TRUE(brain().steer.predict(brain().features.input, plain_vote, 1));
+        EXPECT_NE(cubed_vote, plain_vote);
     }
     // The same file with another weighting (byte 104) is another model: refused, kept aside.
     replace_model_file(dir, with_steer_byte(104, 1));

@@ -366,7 +366,7 @@ TEST(QHebbWeighting, APredictionWithAnotherPowerIsThatOfALearnerWithIt) {
     EXPECT_EQ(a, b);
     ASSERT_TRUE(plain->predict(v, b, 1));
     EXPECT_NE(a, b);  // the power changes the vote here
-    for (const int bad : {0, 9, -1}) {
+    for (const int bad : {0, kMaxDivergencePower + 1, -1}) {
         EXPECT_FALSE(cubed->predict(v, a, bad)) << bad;
         EXPECT_TRUE(a.isZero()) << bad;
         EXPECT_FALSE(cubed->set_divergence_power(bad)) << bad;

@@ -20,10 +20,9 @@ struct FamiliarityParams {
     // ones do not move it).
     double share = 0.05;
     // Unsure (the flag) beyond flag_factor x the reference (mismatch above it, coherence
-    // below the reference / flag_factor, unless coherence_factor); lost beyond lost_factor x
-    // its mismatch. Neither is
-    // ever stricter than the absolute match_low and coherence_low: a road whose taught views
-    // match worse lowers the bars, none raises them.
+    // below the reference / flag_factor, or / coherence_factor when that is set); lost beyond
+    // lost_factor x its mismatch. Neither is ever stricter than the absolute match_low and
+    // coherence_low: a road whose taught views match worse lowers the bars, none raises them.
     double flag_factor = 2.0;
     double lost_factor = 3.0;
     // The coherence is flagged below its reference / coherence_factor (0: / flag_factor). How

@@ -23,7 +23,7 @@ struct Params {
     double gamma_negative = 0.05;  // rate of negative reinforcement
     Weighting weighting = Weighting::kNone;
     double coherence_power = 4.0;      // p of the coherence weighting
-    int divergence_power = 1;          // p of the divergence weighting, w_j = KL^p (1..8)
+    int divergence_power = 1;          // w_j = KL^p, p in 1..kMaxDivergencePower
     bool normalise_columns = false;    // each input votes with a conditional density
     double marginal_power = 0.0;       // divide the prediction by marginal^power (0 = off)
     double renormalise_below = 1e-12;  // fold the lazy scale back in when it gets this small

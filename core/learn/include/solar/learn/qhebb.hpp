@@ -112,8 +112,8 @@ public:
     }
 
     [[nodiscard]] const Params& params() const noexcept { return params_; }
-    // Another divergence power from now on (1..8; false and no change otherwise). It only
-    // weighs the inputs at prediction time: what was learned stays as it is.
+    // Another divergence power from now on (1..kMaxDivergencePower; false and no change
+    // otherwise). It only weighs the inputs at prediction time: what was learned stays.
     bool set_divergence_power(int p) noexcept {
         if (p < 1 || p > kMaxDivergencePower) return false;
         params_.divergence_power = p;
@@ -166,9 +166,9 @@ public:
     bool predict(const In& v, Output& u) const noexcept {
         return predict(v, u, params_.divergence_power);
     }
-    // The same with the divergence raised to another power (1..8) for this prediction only,
-    // e.g. the plain divergence where a prior will pick among the modes. False (and û = 0)
-    // for a power outside 1..8 as well.
+    // The same with the divergence raised to another power (1..kMaxDivergencePower) for this
+    // prediction only, e.g. the plain divergence where a prior will pick among the modes. False
+    // (and û = 0) for a power outside that range as well.
     template <class In>
     bool predict(const In& v, Output& u, int divergence_power) const noexcept {
         u.setZero();
