@@ -15,6 +15,9 @@ enum class Weighting : std::uint8_t {
 };
 
 inline constexpr int kMaxDivergencePower = 8;  // Params::divergence_power is 1..this
+[[nodiscard]] constexpr bool divergence_power_ok(int p) noexcept {
+    return p >= 1 && p <= kMaxDivergencePower;
+}
 
 struct Params {
     double q = 4.0;                // qHebb power: 1 averages, large q tends to a maximum
@@ -38,8 +41,8 @@ struct Params {
         return in(q, 0.5, 64) && in(gamma, 1e-9, 0.999) && in(gamma_positive, 0, 0.999) &&
                in(gamma_negative, 0, 1) && in(coherence_power, 0, 64) && in(marginal_power, 0, 4) &&
                in(renormalise_below, 1e-200, 1e-3) && in(match_low, 0, 1) && in(match_high, 0, 1) &&
-               in(coherence_low, 0, 1) && in(coherence_high, 0, 1) && divergence_power >= 1 &&
-               divergence_power <= kMaxDivergencePower && static_cast<std::uint8_t>(weighting) <= 2;
+               in(coherence_low, 0, 1) && in(coherence_high, 0, 1) &&
+               divergence_power_ok(divergence_power) && static_cast<std::uint8_t>(weighting) <= 2;
     }
     friend constexpr bool operator==(const Params&, const Params&) = default;
 };

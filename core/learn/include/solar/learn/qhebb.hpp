@@ -115,7 +115,7 @@ public:
     // Another divergence power from now on (1..kMaxDivergencePower; false and no change
     // otherwise). It only weighs the inputs at prediction time: what was learned stays.
     bool set_divergence_power(int p) noexcept {
-        if (p < 1 || p > kMaxDivergencePower) return false;
+        if (!divergence_power_ok(p)) return false;
         params_.divergence_power = p;
         return true;
     }
@@ -172,8 +172,7 @@ public:
     template <class In>
     bool predict(const In& v, Output& u, int divergence_power) const noexcept {
         u.setZero();
-        if (!v.valid || divergence_power < 1 || divergence_power > kMaxDivergencePower)
-            return false;
+        if (!v.valid || !divergence_power_ok(divergence_power)) return false;
         const LogMarginal lm = log_marginal();
         accumulate_prediction(v, u, true, lm, divergence_power);
         if (params_.weighting != Weighting::kNone && !(u.sum() > S{0}))
