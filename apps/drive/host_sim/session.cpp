@@ -51,6 +51,7 @@ cv::Scalar mode_colour(Mode m) {
 namespace {
 
 constexpr double kPriorLeadM = 6.0;  // the navigator names the branch this far before a fork
+constexpr double kMergeLeadM = 3.0;  // ... and the side of the car's own road before a merge
 
 can::RoutePrior prior_of(const std::string& label) {
     if (label == "left") return can::RoutePrior::kLeft;
@@ -143,6 +144,8 @@ SessionResult run_session(const SessionOptions& o, Brain& brain, const StepHook&
             c.speed_limit_mps = sim.scenario().car.max_speed_mps;  // every command has its limit
             if (sim.near_fork(kPriorLeadM))
                 c.route = prior_of(route[sim.forks_passed() % route.size()]);
+            else if (const std::string side = sim.merge_side(kMergeLeadM); !side.empty())
+                c.route = prior_of(side);
             c.counter = nav_counter++ & 15;
             hal::CanFrame f = can::pack(c);
             f.stamp_ns = sim.now_ns();

@@ -60,6 +60,13 @@ int RoadNetwork::find(const std::string& id) const {
     return -1;
 }
 
+int RoadNetwork::predecessors(int road) const {
+    int n = 0;
+    for (const Road& r : roads)
+        for (const auto& [label, next] : r.next) n += next == road ? 1 : 0;
+    return n;
+}
+
 RoadPoint RoadNetwork::nearest_on(int road, double x, double y, long hint, long window) const {
     RoadPoint best;
     if (road < 0 || static_cast<std::size_t>(road) >= roads.size()) return best;

@@ -212,11 +212,45 @@ bool Simulation::near_fork(double within_m) const {
     const Road& r = roads[static_cast<std::size_t>(on_road_.road)];
     const double to_end_m = r.length_m() - on_road_.s_m;
     if (r.is_fork()) return to_end_m <= within_m;
+    // Through the joint to a fork on the next road, unless another road merges there: the
+    // car is then finishing a merge, and a branch named for the fork after it would pull the
+    // car towards the joining road (as a navigator says "after the merge, keep left").
     for (const auto& [label, next] : r.next) {
         const Road& n = roads[static_cast<std::size_t>(next)];
-        if (n.is_fork() && to_end_m + n.length_m() <= within_m) return true;
+        if (n.is_fork() && to_end_m + n.length_m() <= within_m && sc_.roads.predecessors(next) == 1)
+            return true;
     }
     return false;
+}
+
+std::string Simulation::merge_side(double within_m) const {
+    if (on_road_.road < 0) return {};
+    const auto& roads = sc_.roads.roads;
+    const Road& r = roads[static_cast<std::size_t>(on_road_.road)];
+    if (r.next.size() != 1 || r.length_m() - on_road_.s_m > within_m) return {};
+    const int joined = r.next.front().second;
+    if (sc_.roads.predecessors(joined) < 2) return {};
+    // Bearings from where the approach starts, so the answer holds for the whole approach.
+    const Pose2 from = r.pose_at(std::max(0.0, r.length_m() - within_m));
+    const auto bearing_rad = [&](const Pose2& p) {
+        return wrap_angle(std::atan2(p.y_m - from.y_m, p.x_m - from.x_m) - from.heading_rad);
+    };
+    constexpr double kLookM = 1.5;  // how far past the joint each way is taken
+    const Road& on = roads[static_cast<std::size_t>(joined)];
+    const double way_on_rad = bearing_rad(on.pose_at(std::min(kLookM, on.length_m())));
+    int left = 0, right = 0;
+    for (std::size_t i = 0; i < roads.size(); ++i) {
+        if (static_cast<int>(i) == on_road_.road) continue;
+        for (const auto& [label, next] : roads[i].next) {
+            if (next != joined) continue;
+            const double back_rad =
+                bearing_rad(roads[i].pose_at(std::max(0.0, roads[i].length_m() - kLookM)));
+            (way_on_rad > back_rad ? left : right) += 1;
+        }
+    }
+    if (left > 0 && right == 0) return "left";
+    if (right > 0 && left == 0) return "right";
+    return {};  // other roads join on both sides: no one side to name
 }
 
 }  // namespace solar::host_sim

@@ -150,5 +150,25 @@ TEST(SuiteTracks, RoadsOffTheShippedTracksAreFollowedOnTheirOwn) {
     }
 }
 
+// Issue [6]'s split and merge thresholds where each way loops back and joins the trunk from the
+// side, a few metres before the next split: the commanded branch every time, never between the
+// branches, and no intervention at the merges (before the navigator named the car's own side
+// there, the person took over at 6-8 of them per 10 laps).
+TEST(SuiteTracks, SplitsThatMergeBackAreDrivenWithoutThePerson) {
+    for (const std::string track : {"suite/t_junction", "suite/merge"}) {
+        for (const auto& seed : kSeeds) {
+            const dh::SessionResult r = drive(track, seed, 10);
+            ASSERT_TRUE(r.error.empty()) << r.error;
+            const std::string what = track + ", " + seed_name(seed);
+            EXPECT_GE(r.laps, 10) << what;
+            EXPECT_GE(r.fork_passages, 9) << what;
+            EXPECT_EQ(r.fork_correct, r.fork_passages) << what;
+            EXPECT_EQ(r.interventions, 0) << what;
+            EXPECT_EQ(r.offroad_s, 0.0) << what;
+            EXPECT_EQ(r.collisions, 0) << what;
+        }
+    }
+}
+
 }  // namespace
 }  // namespace solar::drive::test

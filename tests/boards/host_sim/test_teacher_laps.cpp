@@ -59,6 +59,32 @@ TEST(TeacherLaps, NearForkHoldsFromTheLeadDistanceUntilTheBranchIsKnown) {
     EXPECT_LT(near, frames / 4);
 }
 
+TEST(TeacherLaps, BeforeAMergeTheNavigatorNamesTheCarsOwnSideAndTheForkOnlyAfterIt) {
+    // t_junction: a 4 m trunk ends in a T; each way loops back and joins the trunk from its
+    // own side (left loop at y > 0, right loop at y < 0), 4 m before the next T.
+    HostSimBoard::Devices d(shipped("suite/t_junction"), "/tmp", false);
+    int left = 0, right = 0, wrong = 0, fork_during_merge = 0, fork_frames = 0;
+    while (d.sim.metrics().laps < 4 && d.sim.now_s() < 300) {
+        drive_one_frame(d);
+        const std::string side = d.sim.merge_side(3.0);
+        const bool fork = d.sim.near_fork(6.0);
+        fork_frames += fork ? 1 : 0;
+        if (side.empty()) continue;
+        fork_during_merge += fork ? 1 : 0;
+        const double y_m = d.sim.vehicle().centre_pose().y_m;
+        if (side == "left")
+            ++left, wrong += y_m < -0.25 ? 1 : 0;  // the joint itself is at y = 0
+        else
+            ++right, wrong += y_m > 0.25 ? 1 : 0;
+    }
+    EXPECT_GT(left, 0);  // the plan takes both ways
+    EXPECT_GT(right, 0);
+    EXPECT_EQ(wrong, 0);
+    // The trunk's fork is named on the trunk, not while the car is still merging into it.
+    EXPECT_EQ(fork_during_merge, 0);
+    EXPECT_GT(fork_frames, 0);
+}
+
 TEST(TeacherLaps, ObstaclesArePassedWithoutCollision) {
     const Metrics m = drive_laps("obstacle", 6, 900);
     EXPECT_EQ(m.laps, 6);

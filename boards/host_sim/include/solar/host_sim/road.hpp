@@ -63,6 +63,8 @@ public:
     std::vector<Road> roads;
 
     [[nodiscard]] int find(const std::string& id) const;
+    // How many roads lead into `road` (2 or more: a merge at its start).
+    [[nodiscard]] int predecessors(int road) const;
     // Nearest point over all roads.
     [[nodiscard]] RoadPoint nearest(double x_m, double y_m) const;
     // Nearest point on one road, searched within +-window samples of hint (all if hint < 0).

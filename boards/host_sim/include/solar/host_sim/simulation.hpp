@@ -85,8 +85,13 @@ public:
     [[nodiscard]] std::size_t forks_passed() const { return tracker_.branches().size(); }
     [[nodiscard]] int laps() const { return tracker_.laps(); }
     // True from `within_m` before the next fork until it is clear which branch the car is on
-    // (what a navigator that knows where the car is would use to time a route prior).
+    // (what a navigator that knows where the car is would use to time a route prior); a fork
+    // just after a merge counts from the merge on, not while the car is still merging.
     [[nodiscard]] bool near_fork(double within_m) const;
+    // Within `within_m` before the car's road joins one that another road joins too (a merge):
+    // the side the car's way on lies to, against the other road taken backwards ("left" or
+    // "right", seen from the car's road `within_m` before the joint); empty elsewhere.
+    [[nodiscard]] std::string merge_side(double within_m) const;
     [[nodiscard]] Teacher& teacher() { return teacher_; }
 
     [[nodiscard]] Metrics metrics() const;
