@@ -438,8 +438,12 @@ private:
         r.match_flag = th.match_flag, r.match_lost = th.match_lost;
         r.coherence_flag = th.coherence_flag, r.familiarity_relative = th.relative;
         const bool unrecognised = !r.predicted || r.match < th.match_lost;
-        const bool unsure =
-            unrecognised || r.match < th.match_flag || r.coherence < th.coherence_flag;
+        // Under a route prior the vote is the plain divergence, whose window coherence is an
+        // order of magnitude below the cubed vote's on the same view (merge's loops: 0.002-0.006
+        // against 0.05-0.16), and the prior itself settles which way: only the match is judged.
+        const bool coherence_judged = r.route == can::RoutePrior::kNone;
+        const bool unsure = unrecognised || r.match < th.match_flag ||
+                            (coherence_judged && r.coherence < th.coherence_flag);
         if (unsure) {
             ++unsure_run_, sure_run_ = 0;
             if (unsure_run_ >= s_.low_confidence_frames) needs_supervision_ = true;

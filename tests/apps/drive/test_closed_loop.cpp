@@ -152,8 +152,8 @@ TEST(SuiteTracks, RoadsOffTheShippedTracksAreFollowedOnTheirOwn) {
 
 // Issue [6]'s split and merge thresholds where each way loops back and joins the trunk from the
 // side, a few metres before the next split: the commanded branch every time, never between the
-// branches, and no intervention at the merges (before the navigator named the car's own side
-// there, the person took over at 6-8 of them per 10 laps).
+// branches, no intervention at the merges (before the navigator named the car's own side there,
+// the person took over at 6-8 of them per 10 laps), and the flag rarely up.
 TEST(SuiteTracks, SplitsThatMergeBackAreDrivenWithoutThePerson) {
     for (const std::string track : {"suite/t_junction", "suite/merge"}) {
         for (const auto& seed : kSeeds) {
@@ -166,6 +166,9 @@ TEST(SuiteTracks, SplitsThatMergeBackAreDrivenWithoutThePerson) {
             EXPECT_EQ(r.interventions, 0) << what;
             EXPECT_EQ(r.offroad_s, 0.0) << what;
             EXPECT_EQ(r.collisions, 0) << what;
+            // Up at most 10 % of the autonomous time (measured 1.5-8 %; 10-16 % on merge while
+            // the plain vote's coherence under a route prior was judged as well).
+            EXPECT_LE(r.supervision_flag_pct, 10.0) << what;
         }
     }
 }
