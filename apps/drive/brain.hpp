@@ -84,6 +84,9 @@ struct PairReport {
     // A model taught with another divergence power was taken with the build's (its
     // familiarity then starts empty).
     bool power_adopted = false;
+    // A model taught with other learning rates (γ, γ+, γ-) learns with the build's from now on
+    // (what it learned stays, its familiarity as well).
+    bool rates_adopted = false;
     // False when the file under kModelName could not be read or, refused, not be put aside:
     // saving would overwrite it, so the car must not save.
     bool may_save = true;
@@ -157,15 +160,21 @@ namespace detail {
 template <int M, int K, num::Real T>
 learn::LoadError load_checked(learn::QHebb<M, K, T>& learner, std::span<const std::byte> blob,
                               learn::ModelScratch<M, K, T>& scratch, const learn::Params& build,
-                              bool& adopted) noexcept {
-    adopted = false;
+                              bool& power_adopted, bool& rates_adopted) noexcept {
+    power_adopted = rates_adopted = false;
     const learn::LoadError e = learn::load_model(learner, blob, scratch);
     if (e != learn::LoadError::kOk) return e;
-    learn::Params file = learner.params();
+    const learn::Params& had = learner.params();
+    learn::Params file = had;
     file.divergence_power = build.divergence_power;
+    file.gamma = build.gamma, file.gamma_positive = build.gamma_positive;
+    file.gamma_negative = build.gamma_negative;
     if (!(file == build)) return learn::LoadError::kParamsDiffer;
-    adopted = learner.params().divergence_power != build.divergence_power;
+    power_adopted = had.divergence_power != build.divergence_power;
+    rates_adopted = had.gamma != build.gamma || had.gamma_positive != build.gamma_positive ||
+                    had.gamma_negative != build.gamma_negative;
     learner.set_divergence_power(build.divergence_power);
+    learner.set_rates(build.gamma, build.gamma_positive, build.gamma_negative);
     return e;
 }
 }  // namespace detail
@@ -185,12 +194,15 @@ PairReport load_models(S& storage, std::string_view name, Brain& b) noexcept {
         const PairParts parts = split_models({b.buffer.data(), size});
         steer_error = throttle_error = parts.error;
         if (parts.error == learn::LoadError::kOk) {
-            bool steer_adopted = false, throttle_adopted = false;
+            bool steer_power = false, throttle_power = false, steer_rates = false,
+                 throttle_rates = false;
             steer_error = detail::load_checked(b.steer, parts.steer, b.steer_scratch,
-                                               config::learner_params(), steer_adopted);
-            throttle_error = detail::load_checked(b.throttle, parts.throttle, b.throttle_scratch,
-                                                  config::throttle_params(), throttle_adopted);
-            r.power_adopted = steer_adopted || throttle_adopted;
+                                               config::learner_params(), steer_power, steer_rates);
+            throttle_error =
+                detail::load_checked(b.throttle, parts.throttle, b.throttle_scratch,
+                                     config::throttle_params(), throttle_power, throttle_rates);
+            r.power_adopted = steer_power || throttle_power;
+            r.rates_adopted = steer_rates || throttle_rates;
             if (!parts.regression.empty()) {
                 r.regression_error = learn::load_regression(b.regression, parts.regression);
                 r.regression_loaded = r.regression_error == learn::LoadError::kOk;
@@ -212,7 +224,7 @@ PairReport load_models(S& storage, std::string_view name, Brain& b) noexcept {
             r.steer.state = r.throttle.state = ModelState::kLoaded;
             return r;
         }
-        r.regression_loaded = r.familiarity_loaded = r.power_adopted = false;
+        r.regression_loaded = r.familiarity_loaded = r.power_adopted = r.rates_adopted = false;
         b.reset();  // one of them may have loaded: a pair or nothing
     } else if (st == hal::Status::kOverflow) {
         b.reset();

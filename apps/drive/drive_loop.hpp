@@ -106,6 +106,7 @@ struct BootReport {
     learn::LoadError familiarity_error = learn::LoadError::kOk;
     bool familiarity_loaded = false;
     bool power_adopted = false;  // as PairReport
+    bool rates_adopted = false;  // as PairReport
     bool may_save = true;        // false: the model file could not be read or put aside
     std::string_view refused;    // why the car will not arm (a bad configuration); empty: it may
     [[nodiscard]] bool ok() const noexcept { return refused.empty(); }
@@ -157,6 +158,7 @@ public:
         r.familiarity_error = models.familiarity_error;
         r.familiarity_loaded = models.familiarity_loaded;
         r.power_adopted = models.power_adopted;
+        r.rates_adopted = models.rates_adopted;
         r.may_save = may_save_ = models.may_save;
         last_frame_ns_ = d_.clock.now_ns();  // the camera's silence is counted from boot
         last_save_ns_ = last_frame_ns_;

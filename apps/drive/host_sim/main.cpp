@@ -117,6 +117,7 @@ json to_json(const dh::SessionResult& r, const Thresholds& t, const std::string&
                 {"regressions_loaded", r.boot.regression_loaded},
                 {"familiarity_loaded", r.boot.familiarity_loaded},
                 {"divergence_power_adopted", r.boot.power_adopted},
+                {"learning_rates_adopted", r.boot.rates_adopted},
                 {"failsafe_steps", r.failsafe_steps},
                 {"saves_blocked", r.counters.saves_blocked},
                 {"save_failures", r.counters.save_failures},

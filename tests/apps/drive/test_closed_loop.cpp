@@ -102,18 +102,19 @@ TEST(ClosedLoop, WithoutRoutePriorsTheCarTakesABranchButNeverGoesBetweenThem) {
 
 TEST(ClosedLoop, ObstaclesAreNeverHitAndTheCarPassesMostOnItsOwn) {
     // Four obstacles a lap. The person watching takes over when the car heads for one; none
-    // may be touched, by either driver. Today the person still steps in 4, 4 and 16 times in
-    // 10 laps (autonomy 78-95 %; 13-18 before the steering's divergence was cubed; issue [6] is
-    // to bring it to 0): bounded here so it cannot get worse.
+    // may be touched, by either driver. Today the person still steps in 4, 4 and 11 times in
+    // 10 laps (autonomy 85-95 %, 27-35 of 38-39 passages the car's own; 16 on seed 2 before the
+    // throttle forgot more slowly, 13-18 before the steering's divergence was cubed; issue [6]
+    // is to bring it to 0): bounded here so it cannot get worse.
     for (const auto& seed : kSeeds) {
         const dh::SessionResult r = drive("obstacle", seed, 10);
         ASSERT_TRUE(r.error.empty()) << r.error;
         EXPECT_GE(r.obstacle_passages, 36) << seed_name(seed);
-        EXPECT_GE(r.obstacle_own_passages, 20) << seed_name(seed);  // most without the person
+        EXPECT_GE(r.obstacle_own_passages, 25) << seed_name(seed);  // most without the person
         EXPECT_EQ(r.collisions, 0) << seed_name(seed);
         EXPECT_EQ(r.offroad_s, 0.0) << seed_name(seed);
-        EXPECT_LE(r.interventions, 20) << seed_name(seed);
-        EXPECT_GE(r.autonomy_pct, 75.0) << seed_name(seed);
+        EXPECT_LE(r.interventions, 12) << seed_name(seed);
+        EXPECT_GE(r.autonomy_pct, 80.0) << seed_name(seed);
     }
 }
 
@@ -170,6 +171,19 @@ TEST(SuiteTracks, SplitsThatMergeBackAreDrivenWithoutThePerson) {
             // the plain vote's coherence under a route prior was judged as well).
             EXPECT_LE(r.supervision_flag_pct, 10.0) << what;
         }
+    }
+}
+
+// Issue [6]'s person threshold off the shipped track: a person on photographed grass who turns
+// by 90-135 degrees. In band at least 95 % of the car's own steps (measured 97.9-98.3 %; 86-96 %
+// while the throttle forgot as fast as the steering, and the car took the corners too fast).
+TEST(SuiteTracks, APersonTurningSharplyOnGrassIsFollowedInTheBand) {
+    for (const auto& seed : kSeeds) {
+        const dh::SessionResult r = drive("suite/person_grass", seed, 0, 180);
+        ASSERT_TRUE(r.error.empty()) << r.error;
+        EXPECT_GE(r.auto_s, 179.0) << seed_name(seed);
+        EXPECT_GE(r.follow_in_band_pct, 95.0) << seed_name(seed);
+        EXPECT_EQ(r.collisions, 0) << seed_name(seed);
     }
 }
 

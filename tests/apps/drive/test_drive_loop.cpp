@@ -492,6 +492,20 @@ TEST(DriveLoop, AVersionTwoModelFileStillLoadsWithEmptyFamiliarity) {
     EXPECT_EQ(r.match_lost, static_cast<float>(config::learner_params().match_low));
 }
 
+// A model file with n bytes of the steering (or throttle) model's blob (offsets as in
+// model_io.hpp) replaced and that blob's CRC made right again: a file another build would have
+// written.
+std::vector<char> with_model_bytes(std::vector<char> f, bool throttle, std::size_t at,
+                                   const void* bytes, std::size_t n) {
+    const std::size_t blob_bytes = throttle ? Brain::kThrottleBytes : Brain::kSteerBytes;
+    char* blob = f.data() + kPairHeaderBytes + (throttle ? Brain::kSteerBytes : 0);
+    std::memcpy(blob + at, bytes, n);
+    const std::uint32_t crc = learn::crc32(
+        std::span<const std::byte>(reinterpret_cast<const std::byte*>(blob), blob_bytes - 4));
+    std::memcpy(blob + blob_bytes - 4, &crc, 4);
+    return f;
+}
+
 TEST(DriveLoop, AModelTaughtWithThePlainDivergenceLoadsAndPredictsWithTheCube) {
     // A file from before the steering's divergence was cubed: the same lessons, power 1 in
     // its header. The power only weighs the inputs at prediction time, so the car keeps what
@@ -499,16 +513,8 @@ TEST(DriveLoop, AModelTaughtWithThePlainDivergenceLoadsAndPredictsWithTheCube) {
     // votes, starts empty); any other parameter still refuses it.
     const std::string dir = taught_storage("adopted-power", 25);
     const std::vector<char> cubed = model_file(dir);
-    const auto steer_bytes =
-        learn::model_bytes<config::kInputs, config::kSteerChannels, config::Scalar>();
     const auto with_steer_byte = [&](std::size_t at, char value) {
-        std::vector<char> f = cubed;
-        char* blob = f.data() + kPairHeaderBytes;
-        blob[at] = value;
-        const std::uint32_t crc = learn::crc32(
-            std::span<const std::byte>(reinterpret_cast<const std::byte*>(blob), steer_bytes - 4));
-        std::memcpy(blob + steer_bytes - 4, &crc, 4);
-        return f;
+        return with_model_bytes(cubed, false, at, &value, 1);
     };
     ASSERT_EQ(cubed[kPairHeaderBytes + 106], 3);
     StepRecord as_saved;
@@ -548,6 +554,39 @@ TEST(DriveLoop, AModelTaughtWithThePlainDivergenceLoadsAndPredictsWithTheCube) {
     Car car("loop", 1e9, 120, {}, dir);
     EXPECT_EQ(car.boot.steer.state, ModelState::kRefused);
     EXPECT_TRUE(std::filesystem::exists(dir + "/drive.model.rejected-1"));
+}
+
+TEST(DriveLoop, AModelTaughtWithAnotherLearningRateKeepsWhatItLearnedAndLearnsWithTheBuilds) {
+    // A file from before the throttle's γ was 0.0005 (0.002 at offset 24 of its blob): the rate
+    // only weighs lessons still to come, so the car keeps both models and the familiarity,
+    // predicts exactly as from the file it was patched from, and learns with the build's rate.
+    const std::string dir = taught_storage("adopted-rate", 25);
+    const std::vector<char> file = model_file(dir);
+    StepRecord as_saved;
+    {
+        Car car("loop", 1e9, 120, {}, dir);
+        ASSERT_EQ(car.boot.steer.state, ModelState::kLoaded);
+        EXPECT_FALSE(car.boot.rates_adopted);
+        as_saved = car.step();
+        ASSERT_TRUE(as_saved.predicted);
+    }
+    const double old_gamma = 0.002;
+    ASSERT_NE(old_gamma, config::throttle_params().gamma);
+    replace_model_file(dir, with_model_bytes(file, true, 24, &old_gamma, sizeof old_gamma));
+    Car car("loop", 1e9, 120, {}, dir);
+    ASSERT_EQ(car.boot.steer.state, ModelState::kLoaded);
+    ASSERT_EQ(car.boot.throttle.state, ModelState::kLoaded);
+    EXPECT_TRUE(car.boot.rates_adopted);
+    EXPECT_FALSE(car.boot.power_adopted);
+    EXPECT_TRUE(car.boot.familiarity_loaded);
+    EXPECT_GT(brain().familiarity.lessons(), 0u);
+    EXPECT_EQ(brain().throttle.params(), config::throttle_params());
+    EXPECT_GT(brain().throttle.samples(), 500u);
+    const StepRecord r = car.step();
+    ASSERT_TRUE(r.predicted);
+    EXPECT_EQ(r.pred_throttle, as_saved.pred_throttle);
+    EXPECT_EQ(r.mode_steer, as_saved.mode_steer);
+    EXPECT_FALSE(std::filesystem::exists(dir + "/drive.model.rejected-1"));
 }
 
 TEST(DriveLoop, TheSelfAssessmentsReferenceSurvivesAReboot) {

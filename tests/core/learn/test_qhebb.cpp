@@ -379,6 +379,44 @@ TEST(QHebbWeighting, APredictionWithAnotherPowerIsThatOfALearnerWithIt) {
     EXPECT_EQ(a, b);
 }
 
+TEST(QHebb, OtherRatesWeighTheLessonsStillToComeAsALearnerWithThem) {
+    // Two learners taught the same first half at rate 0.002; then one is given 0.0005 and both
+    // learn a second half that shares pixel 0 with the first but says the opposite: the one
+    // whose rate was set forgets the first half less (the second half's lessons weigh less).
+    // Rates Params refuses leave the learner as it was.
+    Params fast;
+    fast.gamma = 0.002;
+    Params slow = fast;
+    slow.gamma = 0.0005;
+    auto changed = std::make_unique<Learner>(), kept = std::make_unique<Learner>();
+    ASSERT_TRUE(changed->reset(fast));
+    ASSERT_TRUE(kept->reset(fast));
+    const auto first = features({0.2, 0.2, 0.2, 0.2}), second = features({0.2, 0.8, 0.8, 0.8});
+    const auto left = output_from<double, kK>(kOutEnc.encode(0.7));
+    const auto right = output_from<double, kK>(kOutEnc.encode(-0.7));
+    for (Learner* l : {changed.get(), kept.get()})
+        for (int n = 0; n < 2000; ++n) l->update(first, left);
+    ASSERT_TRUE(changed->set_rates(slow.gamma, slow.gamma_positive, slow.gamma_negative));
+    EXPECT_EQ(changed->params(), slow);
+    for (Learner* l : {changed.get(), kept.get()})
+        for (int n = 0; n < 2000; ++n) l->update(second, right);
+    // The first view shares pixel 0 with the second: what is left of "left" there.
+    Learner::Output a, b;
+    ASSERT_TRUE(changed->predict(first, a));
+    ASSERT_TRUE(kept->predict(first, b));
+    const auto ma = ch::decode_local<2>(kOutEnc.layout(), a);
+    const auto mb = ch::decode_local<2>(kOutEnc.layout(), b);
+    ASSERT_FALSE(ma.empty());
+    ASSERT_FALSE(mb.empty());
+    EXPECT_NEAR(ma.strongest().value, 0.7, 0.05);  // the slower rate still knows it
+    EXPECT_GT(a(kOutEnc.encode(0.7).first + 1), 1.5 * b(kOutEnc.encode(0.7).first + 1));
+    for (const double bad : {0.0, -0.1, 1.0}) {
+        EXPECT_FALSE(changed->set_rates(bad, 0.01, 0.01)) << bad;
+        EXPECT_FALSE(changed->set_rates(0.001, bad > 0.5 ? bad : -0.1, 0.01)) << bad;
+    }
+    EXPECT_EQ(changed->params(), slow);
+}
+
 TEST(QHebbWeighting, WeightedPredictionsEqualTheDenseReference) {
     for (const Weighting w : {Weighting::kDivergence, Weighting::kCoherence}) {
         Params p;

@@ -119,6 +119,16 @@ public:
         params_.divergence_power = p;
         return true;
     }
+    // Other learning rates from now on (demonstration, positive and negative reinforcement;
+    // false and no change if Params would not be valid with them or the scalar could not hold
+    // them). They only weigh lessons still to come: what was learned stays.
+    bool set_rates(double gamma, double gamma_positive, double gamma_negative) noexcept {
+        Params p = params_;
+        p.gamma = gamma, p.gamma_positive = gamma_positive, p.gamma_negative = gamma_negative;
+        if (!fits(p)) return false;
+        params_ = p;
+        return true;
+    }
     [[nodiscard]] std::uint64_t samples() const noexcept { return samples_; }
     [[nodiscard]] std::uint64_t rejected() const noexcept { return rejected_; }
     [[nodiscard]] std::uint64_t renormalisations() const noexcept { return renormalisations_; }
