@@ -153,10 +153,11 @@ struct PairParts {
 
 namespace detail {
 // A learner's model from `blob`, refused if its parameters are not the build's (thresholds
-// and rates are the program's, not the file's). A file that differs only in the divergence's
-// power is taken and predicts with the build's (`adopted` set): the power weighs the inputs at
-// prediction time, what was learned is the same (a car taught before the cube keeps its
-// lessons). The caller empties the brain on any refusal.
+// are the program's, not the file's). A file that differs only in the divergence's power and/or
+// the learning rates is taken with the build's (`power_adopted`, `rates_adopted`): the power
+// weighs the inputs at prediction time and the rates weigh lessons still to come, so what was
+// learned is the same (a car taught before the cube, or before the throttle's γ 0.0005, keeps
+// its lessons). The caller empties the brain on any refusal.
 template <int M, int K, num::Real T>
 learn::LoadError load_checked(learn::QHebb<M, K, T>& learner, std::span<const std::byte> blob,
                               learn::ModelScratch<M, K, T>& scratch, const learn::Params& build,
@@ -173,8 +174,10 @@ learn::LoadError load_checked(learn::QHebb<M, K, T>& learner, std::span<const st
     power_adopted = had.divergence_power != build.divergence_power;
     rates_adopted = had.gamma != build.gamma || had.gamma_positive != build.gamma_positive ||
                     had.gamma_negative != build.gamma_negative;
-    learner.set_divergence_power(build.divergence_power);
-    learner.set_rates(build.gamma, build.gamma_positive, build.gamma_negative);
+    // Both succeed for a build's parameters (they are valid and fit the scalar: Brain::reset).
+    if (!learner.set_divergence_power(build.divergence_power) ||
+        !learner.set_rates(build.gamma, build.gamma_positive, build.gamma_negative))
+        return learn::LoadError::kParamsDiffer;
     return e;
 }
 }  // namespace detail

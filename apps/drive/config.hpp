@@ -46,8 +46,8 @@ inline constexpr int kPriorDivergencePower = 1;
 [[nodiscard]] constexpr learn::Params learner_params() noexcept {
     learn::Params p;
     p.q = 4;
-    // A lesson's weight in C halves after q·ln 2 / γ further lessons: 1,386 (46 s of teaching
-    // at 30 frames a second). 0.0005 for the steering as well: person_grass in band on three
+    // A lesson's share of C^q halves after ln 2 / γ further lessons: 347 (12 s of teaching at
+    // 30 frames a second). 0.0005 for the steering as well: person_grass in band on three
     // seeds, but the shipped obstacle's seed 2 16 -> 22 interventions (README).
     p.gamma = 0.002;
     p.gamma_positive = 0.01;
@@ -96,7 +96,7 @@ static_assert(familiarity_params().valid());
 // take-over) then outvote the rest and stand the car still (the fork, seed 1: one lap in
 // 900 s, measured). While the speed has been constant every column is the output marginal, no
 // input is specific and all vote alike (QHebb::predict).
-// Its lessons halve in weight after 5,545 further ones (γ 0.0005, 3 min at 30 frames a second):
+// Its lessons' share of C^q halves after 1,386 further ones (γ 0.0005, 46 s at 30 frames a second):
 // the slow moments (sharp corners, obstacles, take-overs) are few and far apart. At the
 // steering's 0.002 the car drove person_grass's sharp corners at 0.85-0.9 m/s where the person
 // had slowed to 0.12-0.4 (86-96 % in band on three seeds; at 0.0005 97.9-98.3 %).

@@ -98,8 +98,8 @@ int main(int argc, char** argv) {
         "solar-drive: model %s (regressions %s, familiarity %s%s%s), %s\n",
         drive::to_string(boot.steer.state).data(), boot.regression_loaded ? "loaded" : "empty",
         boot.familiarity_loaded ? "loaded" : "empty",
-        boot.power_adopted ? ": taught with another divergence power, read with this build's" : "",
-        boot.rates_adopted ? ": taught with other learning rates, learns with this build's" : "",
+        boot.power_adopted ? "; taught with another divergence power, read with this build's" : "",
+        boot.rates_adopted ? "; taught with other learning rates, learns with this build's" : "",
         boot.ok() ? "may arm" : "REFUSES TO ARM");
     if (!boot.ok())
         std::printf("solar-drive: refused: %.*s\n", static_cast<int>(boot.refused.size()),

@@ -570,6 +570,10 @@ TEST(DriveLoop, AModelTaughtWithAnotherLearningRateKeepsWhatItLearnedAndLearnsWi
         as_saved = car.step();
         ASSERT_TRUE(as_saved.predicted);
     }
+    double saved_gamma = 0;  // where model_io.hpp says γ is
+    std::memcpy(&saved_gamma, file.data() + kPairHeaderBytes + Brain::kSteerBytes + 24,
+                sizeof saved_gamma);
+    ASSERT_EQ(saved_gamma, config::throttle_params().gamma);
     const double old_gamma = 0.002;
     ASSERT_NE(old_gamma, config::throttle_params().gamma);
     replace_model_file(dir, with_model_bytes(file, true, 24, &old_gamma, sizeof old_gamma));

@@ -379,7 +379,7 @@ TEST(QHebbWeighting, APredictionWithAnotherPowerIsThatOfALearnerWithIt) {
     EXPECT_EQ(a, b);
 }
 
-TEST(QHebb, OtherRatesWeighTheLessonsStillToComeAsALearnerWithThem) {
+TEST(QHebb, SlowerRatesSetAfterwardsWearEarlierLessonsDownLess) {
     // Two learners taught the same first half at rate 0.002; then one is given 0.0005 and both
     // learn a second half that shares pixel 0 with the first but says the opposite: the one
     // whose rate was set forgets the first half less (the second half's lessons weigh less).
@@ -414,6 +414,8 @@ TEST(QHebb, OtherRatesWeighTheLessonsStillToComeAsALearnerWithThem) {
         EXPECT_FALSE(changed->set_rates(bad, 0.01, 0.01)) << bad;
         EXPECT_FALSE(changed->set_rates(0.001, bad > 0.5 ? bad : -0.1, 0.01)) << bad;
     }
+    EXPECT_FALSE(changed->set_rates(0.001, 0.01, 1.5));  // γ⁻ above 1
+    EXPECT_FALSE(changed->set_rates(0.001, 0.01, -0.1));
     EXPECT_EQ(changed->params(), slow);
 }
 
