@@ -299,3 +299,57 @@ TEST(RoadFeatures, TextureEnergyTellsGrainFromSmoothOfTheSameGrey) {
     EXPECT_NEAR(b.texture[0], 60.f / 68.f, 0.02f);
     EXPECT_GE(a.input.count, 2 * 32 * 16 * 2);
 }
+
+namespace {
+
+// Cell i's code in plane `plane` as a dense Pix-vector (the input's entries in its range).
+template <class F>
+std::vector<float> cell_code(const F& f, int plane, int i) {
+    std::vector<float> code(F::kPixelChannels, 0.f);
+    const int first = (plane * F::kCells + i) * F::kPixelChannels;
+    for (int e = 0; e < f.input.count; ++e) {
+        const int j = f.input.index[static_cast<std::size_t>(e)];
+        if (j >= first && j < first + F::kPixelChannels)
+            code[static_cast<std::size_t>(j - first)] += f.input.value[static_cast<std::size_t>(e)];
+    }
+    return code;
+}
+
+float cosine(const std::vector<float>& a, const std::vector<float>& b) {
+    float ab = 0, aa = 0, bb = 0;
+    for (std::size_t k = 0; k < a.size(); ++k)
+        ab += a[k] * b[k], aa += a[k] * a[k], bb += b[k] * b[k];
+    return ab / std::sqrt(aa * bb);
+}
+
+}  // namespace
+
+// A road 8 grey levels above its verge (scikit-image's gravel on its grass differ so) is a
+// fraction of a channel apart in the 0..255 luma code, but most of a channel apart in the local
+// contrast plane, which exposure does not change (with gain normalisation).
+TEST(RoadFeatures, LocalContrastResolvesARoadAFewLevelsAboveItsVerge) {
+    const int w = 160, h = 120, top = 40;
+    std::vector<std::uint8_t> img(static_cast<std::size_t>(w * h));
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x)  // the road in the middle half of the view
+            img[static_cast<std::size_t>(y * w + x)] = (x >= w / 4 && x < 3 * w / 4) ? 126 : 118;
+    auto dim = img;
+    for (std::uint8_t& v : dim) v = static_cast<std::uint8_t>(v / 2);
+    using F = solar::features::RoadFeatures<32, 16, 7, true, false, false, true>;
+    static_assert(F::kInputs == 2 * 32 * 16 * 7 && F::kContrastPlane == 1);
+    F a, b;
+    ASSERT_TRUE(a.compute({img.data(), w, h, w, 1}, top));
+    ASSERT_TRUE(b.compute({dim.data(), w, h, w, 1}, top));
+    const int verge = 0, road = 16;  // cells of the first grid row
+    // Half the row is road: each side is half the difference from the row's mean (after the
+    // gain normalisation to a mean of 110: 8 x 110 / 122 = 7.2 levels between them).
+    EXPECT_NEAR(a.contrast[road], 3.6f, 0.1f);
+    EXPECT_NEAR(a.contrast[verge], -3.6f, 0.1f);
+    EXPECT_NEAR(b.contrast[road], a.contrast[road], 0.5f);  // half the light: the same
+    const float luma_cos = cosine(cell_code(a, 0, road), cell_code(a, 0, verge));
+    const float contrast_cos =
+        cosine(cell_code(a, F::kContrastPlane, road), cell_code(a, F::kContrastPlane, verge));
+    EXPECT_GT(luma_cos, 0.97f);
+    EXPECT_LT(contrast_cos, 0.8f);
+    EXPECT_EQ(a.input.count, 2 * 32 * 16 * 3);
+}

@@ -209,16 +209,24 @@ struct Chroma {
 //   (no information).
 // - With WithTexture a plane of texture energy follows (area_texture, over 0..kTextureHi): a
 //   road that differs from its verge by its grain alone (gravel in grass of the same grey).
+// - With WithContrast a plane of local contrast follows: each cell's luma minus the mean of
+//   its grid row (one distance band), over -kContrastRange..kContrastRange grey levels: a road
+//   a few levels brighter or darker than its verge, which the 0..255 code resolves only to a
+//   fraction of a channel.
 template <int W, int H, int Pix, bool NormaliseGain = false, bool WithChroma = false,
-          bool WithTexture = false>
+          bool WithTexture = false, bool WithContrast = false>
 struct RoadFeatures {
     static constexpr float kGainMean = 110.f;
     static constexpr float kChromaLo = -0.4f, kChromaHi = 0.6f;
     static constexpr float kTextureHi = 0.8f;
+    static constexpr float kContrastRange = 32.f;
     static_assert(W % 2 == 0 && H % 2 == 0, "the thumbnail halves the grid");
     static constexpr int kCells = W * H;
-    static constexpr int kPlanes = 1 + (WithChroma ? 2 : 0) + (WithTexture ? 1 : 0);
+    static constexpr int kPixelChannels = Pix;  // channels per cell and plane
+    static constexpr int kPlanes =
+        1 + (WithChroma ? 2 : 0) + (WithTexture ? 1 : 0) + (WithContrast ? 1 : 0);
     static constexpr int kTexturePlane = WithChroma ? 3 : 1;  // its index, WithTexture only
+    static constexpr int kContrastPlane = kTexturePlane + (WithTexture ? 1 : 0);  // WithContrast
     static constexpr int kInputs = kCells * Pix * kPlanes;
     static constexpr int kThumbW = W / 2, kThumbH = H / 2;
     static constexpr int kThumbPlanes = 1;
@@ -229,6 +237,7 @@ struct RoadFeatures {
     Grid<W, H> grid{};                      // luma (after gain normalisation)
     Grid<W, H> excess_green{}, red_blue{};  // chromaticity (WithChroma only)
     Grid<W, H> texture{};                   // texture energy (WithTexture only)
+    Grid<W, H> contrast{};                  // luma minus its row's mean (WithContrast only)
     Input input;
     Thumb thumb = Thumb::Zero();
 
@@ -272,6 +281,22 @@ struct RoadFeatures {
                 input.add(
                     kTextureCode.encode(std::min(texture[static_cast<std::size_t>(i)], kTextureHi)),
                     (kTexturePlane * kCells + i) * Pix);
+        }
+        if constexpr (WithContrast) {
+            static constexpr channels::Encoder<channels::Cos2Basis,
+                                               channels::LinearLayout<float, Pix>>
+                kContrastCode{{-kContrastRange, kContrastRange}};
+            for (int y = 0; y < H; ++y) {
+                float row_sum = 0;
+                for (int x = 0; x < W; ++x) row_sum += grid[static_cast<std::size_t>(y * W + x)];
+                const float row_mean = row_sum / static_cast<float>(W);
+                for (int x = 0; x < W; ++x) {
+                    const auto i = static_cast<std::size_t>(y * W + x);
+                    contrast[i] = std::clamp(grid[i] - row_mean, -kContrastRange, kContrastRange);
+                    input.add(kContrastCode.encode(contrast[i]),
+                              (kContrastPlane * kCells + static_cast<int>(i)) * Pix);
+                }
+            }
         }
         // A grey camera has no chromaticity: its thumbnail is luma, else the regressions
         // would see a constant.
