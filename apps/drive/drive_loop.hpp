@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <optional>
@@ -33,6 +34,15 @@ struct Settings {
     double cautious_throttle = 0.6;    // throttle factor while supervision is needed
     int low_confidence_frames = 3;     // consecutive unsure frames that raise the flag
     int confident_frames = 10;         // consecutive sure frames that clear it
+    // Two ways at once: a second mode with at least ambiguity_ratio of the strongest one's
+    // evidence and at least ambiguity_spread from it (stick units), without a route prior to
+    // pick one, in ambiguity_frames of the last ambiguity_window frames, is unsure as well
+    // (the car between passing an obstacle on the left and going straight on; README).
+    // ambiguity_frames 0: off.
+    double ambiguity_ratio = 0.4;
+    double ambiguity_spread = 0.5;
+    int ambiguity_frames = 8;
+    int ambiguity_window = 10;                        // at most 32
     hal::StampNs save_period_ns = 30 * hal::kNsPerS;  // while armed and learning
     double prior_softness = 0.15;  // of the route prior's side preference (stick units)
     // Self-reinforcement (ALGORITHMS.md 4): while the car drives itself and the self-assessment
@@ -54,6 +64,10 @@ struct Settings {
         if (low_confidence_frames < 1 || confident_frames < 1 || save_period_ns <= 0 ||
             roi_top_row < 0)
             return "frame counts, the save period and the road region's row must be positive";
+        if (!(ambiguity_ratio > 0 && ambiguity_ratio <= 1) || !(ambiguity_spread >= 0) ||
+            ambiguity_window < 1 || ambiguity_window > 32 || ambiguity_frames < 0 ||
+            ambiguity_frames > ambiguity_window)
+            return "ambiguity: ratio in (0, 1], spread >= 0, 0 <= frames <= window <= 32";
         if (!(prior_softness > 0) || !(self_reinforce_rate >= 0 && self_reinforce_rate < 1))
             return "the prior softness must be positive, self-reinforcement in [0, 1)";
         return {};
@@ -445,7 +459,8 @@ private:
         // against 0.05-0.16), and the prior itself settles which way: only the match is judged.
         const bool coherence_judged = r.route == can::RoutePrior::kNone;
         const bool unsure = unrecognised || r.match < th.match_flag ||
-                            (coherence_judged && r.coherence < th.coherence_flag);
+                            (coherence_judged && r.coherence < th.coherence_flag) ||
+                            ambiguous(r, features_ok);
         if (unsure) {
             ++unsure_run_, sure_run_ = 0;
             if (unsure_run_ >= s_.low_confidence_frames) needs_supervision_ = true;
@@ -467,6 +482,36 @@ private:
         }
         r.needs_supervision = needs_supervision_;
         r.lost = lost_;
+    }
+
+    // Whether the last ambiguity_window frames held two ways ambiguity_frames times (Settings).
+    bool ambiguous(const StepRecord& r, bool features_ok) noexcept {
+        if (s_.ambiguity_frames == 0) return false;
+        if (!features_ok) return std::popcount(ambiguity_bits_) >= s_.ambiguity_frames;
+        bool two_ways = false;
+        if (r.predicted && r.route == can::RoutePrior::kNone && r.n_modes >= 2) {
+            int first = 0;
+            for (int i = 1; i < r.n_modes; ++i)
+                if (r.mode_evidence[static_cast<std::size_t>(i)] >
+                    r.mode_evidence[static_cast<std::size_t>(first)])
+                    first = i;
+            const float strongest = r.mode_evidence[static_cast<std::size_t>(first)];
+            for (int i = 0; i < r.n_modes; ++i) {
+                const auto u = static_cast<std::size_t>(i);
+                if (i != first && strongest > 0 &&
+                    static_cast<double>(r.mode_evidence[u]) >=
+                        s_.ambiguity_ratio * static_cast<double>(strongest) &&
+                    std::abs(static_cast<double>(r.mode_steer[u] -
+                                                 r.mode_steer[static_cast<std::size_t>(first)])) >=
+                        s_.ambiguity_spread)
+                    two_ways = true;
+            }
+        }
+        const std::uint32_t mask = s_.ambiguity_window >= 32
+                                       ? ~std::uint32_t{0}
+                                       : (std::uint32_t{1} << s_.ambiguity_window) - 1;
+        ambiguity_bits_ = ((ambiguity_bits_ << 1) | (two_ways ? 1u : 0u)) & mask;
+        return std::popcount(ambiguity_bits_) >= s_.ambiguity_frames;
     }
 
     void apply_outputs(double steer, double throttle, bool neutral, hal::StampNs now_ns,
@@ -621,6 +666,7 @@ private:
     hal::StampNs last_out_ns_ = 0;
     double out_steer_ = 0, out_throttle_ = 0;
     int unsure_run_ = 0, sure_run_ = 0;
+    std::uint32_t ambiguity_bits_ = 0;  // the last frames' two-ways bits, newest lowest
     bool needs_supervision_ = false;
     bool lost_ = false;
     int recognised_run_ = 0;

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "session.hpp"
@@ -33,11 +34,13 @@ inline std::string temp_dir(const std::string& tag) {
 struct Car {
     explicit Car(const std::string& scenario, double hand_over_s = 1e9, double duration_s = 120,
                  SafetyConfig safety = {}, const std::string& storage = temp_dir("car"),
-                 const std::function<void(Settings&)>& tweak = {}) {
+                 const std::function<void(Settings&)>& tweak = {},
+                 std::optional<unsigned long long> world_seed = std::nullopt) {
         std::string error;
         auto sc =
             solar::host_sim::load_scenario(solar::host_sim::resolve_scenario(scenario), error);
         EXPECT_TRUE(sc) << error;
+        if (world_seed) sc->seed = *world_seed;
         sc->teacher.hand_over_s = hand_over_s;
         sc->duration_s = duration_s;
         dev = std::make_unique<dh::Devices>(std::move(*sc), storage, true);
