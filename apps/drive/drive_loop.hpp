@@ -67,7 +67,8 @@ struct Settings {
         if (!(ambiguity_ratio > 0 && ambiguity_ratio <= 1) || !(ambiguity_spread >= 0) ||
             ambiguity_window < 1 || ambiguity_window > 32 || ambiguity_frames < 0 ||
             ambiguity_frames > ambiguity_window)
-            return "ambiguity: ratio in (0, 1], spread >= 0, 0 <= frames <= window <= 32";
+            return "ambiguity: ratio in (0, 1], spread >= 0, 0 <= frames <= window, 1 <= window <= "
+                   "32";
         if (!(prior_softness > 0) || !(self_reinforce_rate >= 0 && self_reinforce_rate < 1))
             return "the prior softness must be positive, self-reinforcement in [0, 1)";
         return {};
@@ -458,9 +459,9 @@ private:
         // order of magnitude below the cubed vote's on the same view (merge's loops: 0.002-0.006
         // against 0.05-0.16), and the prior itself settles which way: only the match is judged.
         const bool coherence_judged = r.route == can::RoutePrior::kNone;
+        const bool two_ways = ambiguous(r, features_ok);  // every frame enters its window
         const bool unsure = unrecognised || r.match < th.match_flag ||
-                            (coherence_judged && r.coherence < th.coherence_flag) ||
-                            ambiguous(r, features_ok);
+                            (coherence_judged && r.coherence < th.coherence_flag) || two_ways;
         if (unsure) {
             ++unsure_run_, sure_run_ = 0;
             if (unsure_run_ >= s_.low_confidence_frames) needs_supervision_ = true;
@@ -485,24 +486,23 @@ private:
     }
 
     // Whether the last ambiguity_window frames held two ways ambiguity_frames times (Settings).
+    // A step without a frame adds nothing; a route prior empties the window (it picks the way).
     bool ambiguous(const StepRecord& r, bool features_ok) noexcept {
         if (s_.ambiguity_frames == 0) return false;
+        if (r.route != can::RoutePrior::kNone) {
+            ambiguity_bits_ = 0;
+            return false;
+        }
         if (!features_ok) return std::popcount(ambiguity_bits_) >= s_.ambiguity_frames;
         bool two_ways = false;
-        if (r.predicted && r.route == can::RoutePrior::kNone && r.n_modes >= 2) {
-            int first = 0;
-            for (int i = 1; i < r.n_modes; ++i)
-                if (r.mode_evidence[static_cast<std::size_t>(i)] >
-                    r.mode_evidence[static_cast<std::size_t>(first)])
-                    first = i;
-            const float strongest = r.mode_evidence[static_cast<std::size_t>(first)];
-            for (int i = 0; i < r.n_modes; ++i) {
+        if (r.predicted && r.n_modes >= 2) {  // modes come strongest first (channels::Modes)
+            const float strongest = r.mode_evidence[0];
+            for (int i = 1; i < r.n_modes; ++i) {
                 const auto u = static_cast<std::size_t>(i);
-                if (i != first && strongest > 0 &&
+                if (strongest > 0 &&
                     static_cast<double>(r.mode_evidence[u]) >=
                         s_.ambiguity_ratio * static_cast<double>(strongest) &&
-                    std::abs(static_cast<double>(r.mode_steer[u] -
-                                                 r.mode_steer[static_cast<std::size_t>(first)])) >=
+                    std::abs(static_cast<double>(r.mode_steer[u] - r.mode_steer[0])) >=
                         s_.ambiguity_spread)
                     two_ways = true;
             }

@@ -4,6 +4,12 @@
 // bounded, and every claim holds on three world seeds: the scenario's own and seeds 1 and 2.
 #include <gtest/gtest.h>
 
+#include <bit>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <optional>
+
 #include "drive_fixture.hpp"
 
 namespace solar::drive::test {
@@ -34,6 +40,85 @@ dh::SessionResult drive(const std::string& scenario, std::optional<unsigned long
     // The safety model never stops a healthy car on its road (the lost failsafe included).
     EXPECT_EQ(r.failsafe_steps, 0u) << scenario << ", " << seed_name(seed);
     return r;
+}
+
+// Two ways at once, far apart and near-equal (a cone ahead: pass it, or straight on), ask for
+// supervision: with the rule on the flag is up more often than with it off, and up on every
+// step from the third after the window first holds ambiguity_frames such frames. Where a route
+// prior picks the way (t_junction), the rule says nothing: the flag is the same with it off,
+// though two ways filled the window there too.
+struct WaysRun {
+    int flagged = 0, two_ways = 0, windows = 0, caught = 0, missed = 0;
+};
+WaysRun drive_with_two_ways(const std::string& track, std::optional<unsigned long long> seed,
+                            bool rule_on, std::optional<can::RoutePrior> route) {
+    Car car(
+        track, 60, 200, {}, temp_dir("ways"),
+        [&](Settings& s) {
+            if (!rule_on) s.ambiguity_frames = 0;
+        },
+        seed);
+    const Settings rule;  // the defaults, for the test's own count
+    car.run_until(60.5);
+    Host host;
+    host.sync(car);
+    WaysRun w;
+    std::uint32_t bits = 0;
+    int run = 0;
+    while (car.dev->sim.now_s() < 100) {
+        can::Command c;
+        c.speed_limit_mps = host.speed_limit_mps;
+        if (route) c.route = *route;
+        car.dev->can.inject(host.command(c));
+        const StepRecord r = car.step();
+        bool two = false;
+        for (int i = 1; r.predicted && i < r.n_modes; ++i) {  // modes come strongest first
+            const auto u = static_cast<std::size_t>(i);
+            two = two || (r.mode_evidence[u] >=
+                              static_cast<float>(rule.ambiguity_ratio) * r.mode_evidence[0] &&
+                          std::abs(r.mode_steer[u] - r.mode_steer[0]) >=
+                              static_cast<float>(rule.ambiguity_spread));
+        }
+        bits = (bits << 1 | (two ? 1u : 0u)) & ((1u << rule.ambiguity_window) - 1);
+        const bool window = std::popcount(bits) >= rule.ambiguity_frames;
+        if (r.mode != Mode::kAutoFull) continue;
+        w.flagged += r.needs_supervision ? 1 : 0;
+        w.two_ways += two ? 1 : 0;
+        w.windows += window ? 1 : 0;
+        run = window ? run + 1 : 0;
+        if (run >= 3) (r.needs_supervision ? w.caught : w.missed) += 1;
+    }
+    return w;
+}
+
+TEST(ClosedLoop, TwoWaysAtOnceAskForHelpUnlessARoutePriorPicksOne) {
+    int windows = 0, prior_windows = 0;
+    for (const auto& seed : kSeeds) {
+        const WaysRun on = drive_with_two_ways("suite/obstacles_straight", seed, true, {});
+        const WaysRun off = drive_with_two_ways("suite/obstacles_straight", seed, false, {});
+        if (on.windows > 0) {  // not every world puts the car between two ways in 40 s
+            EXPECT_GT(on.caught, 0) << seed_name(seed);
+            EXPECT_GT(on.flagged, off.flagged) << seed_name(seed);
+        } else {
+            EXPECT_EQ(on.flagged, off.flagged) << seed_name(seed);
+        }
+        EXPECT_EQ(on.missed, 0) << seed_name(seed);
+        windows += on.windows;
+        const WaysRun prior_on =
+            drive_with_two_ways("suite/t_junction", seed, true, can::RoutePrior::kLeft);
+        const WaysRun prior_off =
+            drive_with_two_ways("suite/t_junction", seed, false, can::RoutePrior::kLeft);
+        EXPECT_EQ(prior_on.flagged, prior_off.flagged) << seed_name(seed);
+        prior_windows += prior_on.windows;
+        std::printf(
+            "%s: obstacles_straight two ways %d, windows %d, flag up %d steps (rule off %d); "
+            "t_junction "
+            "under a prior: two ways %d, windows %d, flag up %d (%d)\n",
+            seed_name(seed).c_str(), on.two_ways, on.windows, on.flagged, off.flagged,
+            prior_on.two_ways, prior_on.windows, prior_on.flagged, prior_off.flagged);
+    }
+    EXPECT_GT(windows, 100);      // measured 0, 400 and 146 (own seed, 1, 2)
+    EXPECT_GT(prior_windows, 5);  // the rule would have fired under the prior: 8, 11 and 0
 }
 
 TEST(ClosedLoop, LoopTenLapsAfterSixtySecondsOfTeaching) {

@@ -2,15 +2,12 @@
 // times, override, CAN input checking, telemetry, and model persistence with quarantine.
 #include <gtest/gtest.h>
 
-#include <bit>
 #include <cmath>
-#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <memory>
-#include <optional>
 #include <random>
 #include <vector>
 
@@ -299,65 +296,6 @@ TEST(DriveLoop, AnUnsureCarAsksForHelpSlowsDownAndStopsWithNothingToSteerBy) {
     EXPECT_GT(flagged, 10);
     EXPECT_GT(cautious, 10);
     EXPECT_GT(stopped, 0);
-}
-
-// Two ways at once, far apart and near-equal (a cone ahead: pass it, or straight on), ask for
-// supervision: the flag is up more often than with the rule off, and up on every step that
-// follows 8 such frames of 10 (from the third unsure one on). Where a route prior picks the way
-// (a fork), the rule says nothing: the flag is the same with it off.
-struct WaysRun {
-    int flagged = 0, two_ways = 0, caught = 0, missed = 0;
-};
-WaysRun drive_with_two_ways(const std::string& scenario, unsigned long long seed, bool rule_on,
-                            std::optional<can::RoutePrior> route) {
-    Car car(
-        "suite/" + scenario, 60, 200, {}, temp_dir("ways"),
-        [&](Settings& s) { s.ambiguity_frames = rule_on ? 8 : 0; }, seed);
-    car.run_until(60.5);
-    Host host;
-    host.sync(car);
-    WaysRun w;
-    std::uint32_t bits = 0;
-    int run = 0;
-    while (car.dev->sim.now_s() < 100) {
-        can::Command c;
-        c.speed_limit_mps = host.speed_limit_mps;
-        if (route) c.route = *route;
-        car.dev->can.inject(host.command(c));
-        const StepRecord r = car.step();
-        bool two = false;
-        if (r.predicted && r.n_modes >= 2) {  // modes come strongest first
-            for (int i = 1; i < r.n_modes; ++i) {
-                const auto u = static_cast<std::size_t>(i);
-                two = two || (r.mode_evidence[u] >= 0.4f * r.mode_evidence[0] &&
-                              std::abs(r.mode_steer[u] - r.mode_steer[0]) >= 0.5f);
-            }
-        }
-        bits = (bits << 1 | (two ? 1u : 0u)) & 1023u;
-        if (r.mode != Mode::kAutoFull) continue;
-        w.flagged += r.needs_supervision ? 1 : 0;
-        w.two_ways += two ? 1 : 0;
-        run = std::popcount(bits) >= 8 ? run + 1 : 0;
-        if (run >= 3) (r.needs_supervision ? w.caught : w.missed) += 1;
-    }
-    return w;
-}
-
-TEST(DriveLoop, TwoWaysAtOnceAskForHelpUnlessARoutePriorPicksOne) {
-    const WaysRun on = drive_with_two_ways("obstacles_straight", 2, true, std::nullopt);
-    const WaysRun off = drive_with_two_ways("obstacles_straight", 2, false, std::nullopt);
-    EXPECT_GT(on.two_ways, 30);
-    EXPECT_GT(on.caught, 0);
-    EXPECT_EQ(on.missed, 0);
-    EXPECT_GT(on.flagged, off.flagged);
-    const WaysRun fork_on = drive_with_two_ways("t_junction", 27, true, can::RoutePrior::kLeft);
-    const WaysRun fork_off = drive_with_two_ways("t_junction", 27, false, can::RoutePrior::kLeft);
-    EXPECT_GT(fork_on.two_ways, 0);  // the prior's plain vote keeps both branches
-    EXPECT_EQ(fork_on.flagged, fork_off.flagged);
-    std::printf(
-        "obstacle: two ways %d, flagged %d (rule off %d); fork under a prior: two ways %d, flagged "
-        "%d (%d)\n",
-        on.two_ways, on.flagged, off.flagged, fork_on.two_ways, fork_on.flagged, fork_off.flagged);
 }
 
 TEST(DriveLoop, CanFeedbackChangesTheLinkage) {

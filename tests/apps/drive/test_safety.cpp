@@ -609,6 +609,12 @@ TEST(Safety, AConfigurationTheCarCannotDriveWithIsRefusedAtBoot) {
          [](Settings& s) {
              s.rc_steer = {hal::PulseUs{2000}, hal::PulseUs{1500}, hal::PulseUs{1000}};
          }},
+        {"two-ways window of 33 frames (the bits are 32)",
+         [](Settings& s) { s.ambiguity_window = 33; }},
+        {"two ways in more frames than the window",
+         [](Settings& s) { s.ambiguity_frames = s.ambiguity_window + 1; }},
+        {"two-ways evidence ratio 0", [](Settings& s) { s.ambiguity_ratio = 0; }},
+        {"two-ways spread negative", [](Settings& s) { s.ambiguity_spread = -0.1; }},
     };
     for (const auto& [what, tweak] : bad) {
         HarshCar car("loop", {}, 2, temp_dir("bad-config"), 30, tweak);
