@@ -494,18 +494,14 @@ private:
             return false;
         }
         if (!features_ok) return std::popcount(ambiguity_bits_) >= s_.ambiguity_frames;
+        // Modes come strongest first (channels::Modes).
+        const double strongest = r.predicted ? static_cast<double>(r.mode_evidence[0]) : 0.0;
         bool two_ways = false;
-        if (r.predicted && r.n_modes >= 2) {  // modes come strongest first (channels::Modes)
-            const float strongest = r.mode_evidence[0];
-            for (int i = 1; i < r.n_modes; ++i) {
-                const auto u = static_cast<std::size_t>(i);
-                if (strongest > 0 &&
-                    static_cast<double>(r.mode_evidence[u]) >=
-                        s_.ambiguity_ratio * static_cast<double>(strongest) &&
-                    std::abs(static_cast<double>(r.mode_steer[u] - r.mode_steer[0])) >=
-                        s_.ambiguity_spread)
-                    two_ways = true;
-            }
+        for (int i = 1; strongest > 0 && i < r.n_modes && !two_ways; ++i) {
+            const auto u = static_cast<std::size_t>(i);
+            two_ways = static_cast<double>(r.mode_evidence[u]) >= s_.ambiguity_ratio * strongest &&
+                       std::abs(static_cast<double>(r.mode_steer[u] - r.mode_steer[0])) >=
+                           s_.ambiguity_spread;
         }
         const std::uint32_t mask = s_.ambiguity_window >= 32
                                        ? ~std::uint32_t{0}

@@ -112,8 +112,7 @@ TEST(ClosedLoop, TwoWaysAtOnceAskForHelpUnlessARoutePriorPicksOne) {
         prior_windows += prior_on.windows;
         std::printf(
             "%s: obstacles_straight two ways %d, windows %d, flag up %d steps (rule off %d); "
-            "t_junction "
-            "under a prior: two ways %d, windows %d, flag up %d (%d)\n",
+            "t_junction under a prior: two ways %d, windows %d, flag up %d (%d)\n",
             seed_name(seed).c_str(), on.two_ways, on.windows, on.flagged, off.flagged,
             prior_on.two_ways, prior_on.windows, prior_on.flagged, prior_off.flagged);
     }
