@@ -10,8 +10,9 @@ if(CMAKE_CROSSCOMPILING AND CMAKE_SYSTEM_PROCESSOR STREQUAL "aarch64" AND
   add_test(NAME target.EmulatedCarComputer
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run-target.sh ${CMAKE_BINARY_DIR}/bin
                    ${CMAKE_BINARY_DIR}/_target)
-  # Alone: the guest is a TCG emulation whose CPU time the self-test's step-time check measures.
-  set_tests_properties(target.EmulatedCarComputer PROPERTIES LABELS "target" TIMEOUT 180 RUN_SERIAL TRUE)
+  # Alone: the guest's idle time runs in real time, and a loaded host stretches the boot and the
+  # scripted drive towards the timeout (its step times count instructions: run-target.sh).
+  set_tests_properties(target.EmulatedCarComputer PROPERTIES LABELS "target" TIMEOUT 300 RUN_SERIAL TRUE)
   # The .deb a car builder installs: built by CPack, contents and unit checked.
   add_test(NAME package.DebianPackage
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check-deb.sh ${CMAKE_BINARY_DIR})

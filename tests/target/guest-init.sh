@@ -70,15 +70,11 @@ say "solar-selftest begins"
 solar-selftest --config /etc/solar/car.toml > /tmp/selftest.log 2>&1 3>&-
 st=$?
 sed 's/^/SOLAR-TARGET: selftest| /' /tmp/selftest.log
-# Under TCG the emulated CPU is many times slower than a car computer's and shared with the
-# host's other work: the control loop's time budget is reported here, not held (a test does not
-# assert wall-clock time); its allocations and lessons are held. Every other check must pass.
+# Every check must pass, the control loop's 50 ms budget included: the guest's clock counts
+# instructions (run-target.sh, -icount), so its step time is the program's, not the host's.
 loop_line=$(grep -E '(PASS|FAIL) control_loop:' /tmp/selftest.log | head -1)
-lessons=$(echo "$loop_line" | sed -n 's/.* \([0-9]*\) lessons.*/\1/p')
-others=$(grep -E '(^| )FAIL ' /tmp/selftest.log | grep -vc 'FAIL control_loop:')
 sst=1
-if [ "$st" = 0 ] || { [ "$others" = 0 ] && echo "$loop_line" | grep -q ' 0 allocations after start-up' &&
-  [ "${lessons:-0}" -gt 900 ]; }; then sst=0; fi
+if [ "$st" = 0 ]; then sst=0; fi
 check selftest $sst "exit $st, $(tail -1 /tmp/selftest.log); control loop: ${loop_line#*: }"
 
 say "solar-drive begins"
