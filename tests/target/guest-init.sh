@@ -70,11 +70,12 @@ say "solar-selftest begins"
 solar-selftest --config /etc/solar/car.toml > /tmp/selftest.log 2>&1 3>&-
 st=$?
 sed 's/^/SOLAR-TARGET: selftest| /' /tmp/selftest.log
-# Every check must pass, the control loop's 50 ms budget included: the guest's clock counts
-# instructions (run-target.sh, -icount), so its step time is the program's, not the host's.
+# Every check must pass and none be skipped (this guest has every device), the control loop's
+# 50 ms budget included: the guest's clock counts instructions (run-target.sh, -icount), so its
+# step time is the guest's, not the host's.
 loop_line=$(grep -E '(PASS|FAIL) control_loop:' /tmp/selftest.log | head -1)
 sst=1
-if [ "$st" = 0 ]; then sst=0; fi
+if [ "$st" = 0 ] && tail -1 /tmp/selftest.log | grep -q ', 0 skipped$'; then sst=0; fi
 check selftest $sst "exit $st, $(tail -1 /tmp/selftest.log); control loop: ${loop_line#*: }"
 
 say "solar-drive begins"

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The emulated car computer: boots Debian's arm64 kernel under qemu-system-aarch64 (-M virt,
-# cortex-a72, TCG at a fixed 1 instruction per nanosecond of guest time) with an initramfs made from Debian packages (busybox-static, can-utils), the
-# kernel's own CAN, vcan, vivid, uinput, evdev, softdog and i2c-dev modules, and the
+# cortex-a72, TCG with an instruction clock) with an initramfs made from Debian packages
+# (busybox-static, can-utils), the kernel's own CAN, vcan, vivid, uinput, evdev, softdog and i2c-dev modules, and the
 # cross-built solar binaries; runs tests/target/guest-init.sh there and reads its verdict from
 # the serial console. Usage: run-target.sh BIN_DIR WORK_DIR
 set -euo pipefail
@@ -63,11 +63,14 @@ echo "run-target: $kernel_pkg, modules: ${order[*]}"
 start=$(date +%s)
 set +e
 # -icount shift=0: the guest's clock advances 1 ns per instruction executed (in real time
-# while it is idle), so the CPU it sees runs at a defined speed whatever the host's speed and
-# load: a conservative stand-in for a car computer's (a 1.5 GHz Cortex-A72 retires 1.5-3
-# instructions per ns). Without it, TCG on a loaded host ran the drive loop 4-8 times slower
-# than that, and the 50 ms loop budget measured the host, not the program.
-timeout 280 qemu-system-aarch64 -M virt -cpu cortex-a72 -smp 2 -m 1024 -icount shift=0,sleep=on -nographic -no-reboot -nic none \
+# while it is idle), so the machine it sees runs at a defined speed whatever the host's speed
+# and load. icount runs TCG on one host thread: the two vCPUs together execute 1 instruction
+# per ns, the guest kernel's work (vivid drawing frames) included. Assumed slower than a car
+# computer (a 1.5 GHz Cortex-A72 at an IPC of 0.67 or more; not measured on one). Without it,
+# TCG on a loaded host ran the drive loop 3-7 times slower than with it, and the 50 ms loop
+# budget measured the host, not the program. Wall time still grows with the host's load.
+timeout 280 qemu-system-aarch64 -M virt -cpu cortex-a72 -smp 2 -m 1024 -icount shift=0,sleep=on \
+  -nographic -no-reboot -nic none \
   -kernel "$kernel" -initrd "$work/initrd.gz" \
   -append "console=ttyAMA0 rdinit=/init panic=-1 quiet loglevel=3" \
   > "$work/console.log" 2>&1
