@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # The emulated car computer: boots Debian's arm64 kernel under qemu-system-aarch64 (-M virt,
 # cortex-a72, TCG with an instruction clock) with an initramfs made from Debian packages
-# (busybox-static, can-utils), the kernel's own CAN, vcan, vivid, uinput, evdev, softdog and i2c-dev modules, and the
-# cross-built solar binaries; runs tests/target/guest-init.sh there and reads its verdict from
-# the serial console. Usage: run-target.sh BIN_DIR WORK_DIR
+# (busybox-static, can-utils), the kernel's own CAN, vcan, vivid, uinput, evdev, softdog and
+# i2c-dev modules, and the cross-built solar binaries; runs tests/target/guest-init.sh there and
+# reads its verdict from the serial console. Usage: run-target.sh BIN_DIR WORK_DIR
 set -euo pipefail
 bin=$(cd "$1" && pwd)
 work=$2
