@@ -459,7 +459,7 @@ private:
         // order of magnitude below the cubed vote's on the same view (merge's loops: 0.002-0.006
         // against 0.05-0.16), and the prior itself settles which way: only the match is judged.
         const bool coherence_judged = r.route == can::RoutePrior::kNone;
-        const bool two_ways = ambiguous(r, features_ok);  // every frame enters its window
+        const bool two_ways = push_two_ways(r, features_ok);
         const bool unsure = unrecognised || r.match < th.match_flag ||
                             (coherence_judged && r.coherence < th.coherence_flag) || two_ways;
         if (unsure) {
@@ -485,9 +485,11 @@ private:
         r.lost = lost_;
     }
 
-    // Whether the last ambiguity_window frames held two ways ambiguity_frames times (Settings).
-    // A step without a frame adds nothing; a route prior empties the window (it picks the way).
-    bool ambiguous(const StepRecord& r, bool features_ok) noexcept {
+    // Enters this frame into the two-ways window (every frame, whatever else is unsure), then
+    // says whether the last ambiguity_window frames held two ways ambiguity_frames times
+    // (Settings). A step without a frame adds nothing; a route prior empties the window (it
+    // picks the way).
+    bool push_two_ways(const StepRecord& r, bool features_ok) noexcept {
         if (s_.ambiguity_frames == 0) return false;
         if (r.route != can::RoutePrior::kNone) {
             ambiguity_bits_ = 0;
