@@ -12,6 +12,7 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 option(SOLAR_WERROR "Treat compiler warnings as errors" OFF)
 option(SOLAR_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(SOLAR_BUILD_TOOLS "Build the host CLI and benchmarks (needs OpenCV, CLI11, JSON)" ON)
+option(SOLAR_BUILD_BENCHMARKS "Build the Google Benchmark programs (with SOLAR_BUILD_TOOLS)" ON)
 set(SOLAR_SANITIZE "" CACHE STRING "Sanitizers to build with, e.g. address;undefined")
 set(SOLAR_BOARD "host_sim" CACHE STRING "Board the firmware is built for (host_sim, linux_car)")
 

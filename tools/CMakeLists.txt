@@ -9,6 +9,11 @@ add_executable(solar solar/main.cpp solar/channels_cmd.cpp solar/sim_cmd.cpp
 target_link_libraries(solar PRIVATE solar::core solar::drive solar::host_sim opencv_ml opencv_videoio opencv_imgproc opencv_imgcodecs solar_plot CLI11::CLI11 nlohmann_json::nlohmann_json
                                     fmt::fmt solar::warnings)
 
+# No test runs the benchmarks: a build that only tests (host-asan) leaves them out.
+if(NOT SOLAR_BUILD_BENCHMARKS)
+  return()
+endif()
+
 add_executable(solar-bench-core bench/bench_core.cpp bench/bench_learn.cpp)
 target_link_libraries(solar-bench-core PRIVATE solar::core benchmark::benchmark solar::warnings)
 
