@@ -10,16 +10,15 @@ target_link_libraries(solar PRIVATE solar::core solar::drive solar::host_sim ope
                                     fmt::fmt solar::warnings)
 
 # No test runs the benchmarks: a build that only tests (host-asan) leaves them out.
-if(NOT SOLAR_BUILD_BENCHMARKS)
-  return()
+if(SOLAR_BUILD_BENCHMARKS)
+  add_executable(solar-bench-core bench/bench_core.cpp bench/bench_learn.cpp)
+  target_link_libraries(solar-bench-core PRIVATE solar::core benchmark::benchmark solar::warnings)
+
+  add_executable(solar-bench-sim bench/bench_sim.cpp)
+  target_link_libraries(solar-bench-sim PRIVATE solar::host_sim benchmark::benchmark
+                        solar::warnings)
+
+  add_executable(solar-bench-drive bench/bench_drive.cpp)
+  target_link_libraries(solar-bench-drive PRIVATE solar::drive solar::host_sim benchmark::benchmark
+                        solar::warnings)
 endif()
-
-add_executable(solar-bench-core bench/bench_core.cpp bench/bench_learn.cpp)
-target_link_libraries(solar-bench-core PRIVATE solar::core benchmark::benchmark solar::warnings)
-
-add_executable(solar-bench-sim bench/bench_sim.cpp)
-target_link_libraries(solar-bench-sim PRIVATE solar::host_sim benchmark::benchmark solar::warnings)
-
-add_executable(solar-bench-drive bench/bench_drive.cpp)
-target_link_libraries(solar-bench-drive PRIVATE solar::drive solar::host_sim benchmark::benchmark
-                      solar::warnings)
