@@ -165,7 +165,9 @@ DriveCommand Teacher::lane_command(const Vehicle& car) {
     if (next_of_ != tracker_.road()) next_road_ = -1, next_of_ = -1;
     const int road = tracker_.road();
     const Road& r = sc_.roads.roads[static_cast<std::size_t>(road)];
-    const double ld = spec_.lookahead_m + 0.25 * st.speed_mps;
+    // Steering round an obstacle they took over for, a person looks half as far ahead: a
+    // pursuit point further on cuts the bend, on its outside towards the obstacle.
+    const double ld = (evading_ ? 0.5 : 1.0) * spec_.lookahead_m + 0.25 * st.speed_mps;
 
     // Walk ld along the path, deciding the next road when the walk leaves this one.
     double s = here.s_m + ld;
@@ -255,12 +257,13 @@ void Teacher::update(double t_s, const Vehicle& car, const std::array<double, 2>
         const bool obstacle = spec_.mode != TeacherSpec::Mode::kFollow && obstacle_ahead(car);
         if (!intervening_ && (obstacle || in_danger(car, person))) {
             intervening_ = true;
+            evading_ = obstacle;
             ++interventions_;
             calm_s_ = 0;
             keep_to_the_cars_side(car);
         } else if (intervening_) {
             calm_s_ = calm(car, person) ? calm_s_ + dt : 0;
-            if (calm_s_ > 1.0) intervening_ = false;
+            if (calm_s_ > 1.0) intervening_ = evading_ = false;
         }
         active_ = intervening_;
         // Taking over for an obstacle, a person also slows down to have time to steer round.

@@ -1,5 +1,6 @@
 // The teacher alone drives 10 laps of loop and fork with zero off-road time and takes the
-// planned branch every time; on obstacle it never touches a cone; it follows the person.
+// planned branch every time; on obstacle it never touches a cone; taking over late from a careless
+// driver it still steers round every obstacle; it follows the person.
 #include <algorithm>
 #include <filesystem>
 
@@ -90,6 +91,47 @@ TEST(TeacherLaps, ObstaclesArePassedWithoutCollision) {
     EXPECT_EQ(m.laps, 6);
     EXPECT_EQ(m.collisions, 0);
     EXPECT_EQ(m.offroad_s, 0.0);
+}
+
+// A careless driver (the person's own lane following, blind to obstacles and weaving a little)
+// drives the obstacle tracks while the person watches: each take-over comes late, about a
+// metre before the cone or box, often on a bend, and the person must still steer round it.
+TEST(TeacherLaps, APersonTakingOverForAnObstacleSteersRoundIt) {
+    int takeovers = 0;
+    double offroad_s = 0;
+    for (const std::string name : {"obstacle", "suite/obstacles_bends", "suite/obstacles_straight"})
+        for (unsigned long long seed = 1; seed <= 8; ++seed) {
+            Scenario sc = shipped(name);
+            sc.seed = seed;
+            sc.teacher.hand_over_s = 0.5;  // the person watches from the start
+            Scenario blind = sc;
+            blind.obstacles.clear();
+            blind.teacher.hand_over_s = -1;
+            blind.teacher.steer_noise_rad = 0.08;  // approaches from either side
+            HostSimBoard::Devices d(sc, "/tmp", false);
+            Teacher careless(blind, d.sim.vehicle(), seed + 100);
+            while (d.sim.metrics().laps < 3 && d.sim.now_s() < 300) {
+                careless.update(d.sim.now_s(), d.sim.vehicle(), nullptr);
+                const hal::RcSample own = careless.rc(d.clock.now_ns());
+                const hal::RcSample person = d.rc.latest();
+                const bool person_drives = d.sim.teacher().intervening();
+                d.servo.write(hal::Channel::kSteering,
+                              person_drives ? person.pulse[0] : own.pulse[0]);
+                d.servo.write(hal::Channel::kThrottle,
+                              person_drives ? person.pulse[1] : own.pulse[1]);
+                d.clock.sleep_until(d.clock.now_ns() + d.sim.frame_period_ns());
+            }
+            const Metrics m = d.sim.metrics();
+            EXPECT_GE(m.laps, 3) << name << " seed " << seed;
+            EXPECT_EQ(m.collisions, 0) << name << " seed " << seed;
+            offroad_s += m.offroad_s;
+            takeovers += d.sim.teacher().interventions();
+        }
+    // Nearly every obstacle of every lap is a take-over (4 a lap, 3 laps, 24 runs).
+    EXPECT_GE(takeovers, 200);
+    // A late evasive pass may put a wheel on the verge: 0.5 s in all 24 runs (4.5 s, and 7
+    // collisions, when the person kept looking as far ahead as in plain driving).
+    EXPECT_LT(offroad_s, 1.0);
 }
 
 TEST(TeacherLaps, LightingChangesDoNotMatterToTheTeacher) {

@@ -98,6 +98,7 @@ private:
     bool active_ = true;   // sticks drive the car (false: safety driver watching)
     bool safety_ = false;  // the teacher is the safety driver
     bool intervening_ = false;
+    bool evading_ = false;  // intervening for an obstacle: steering round it, looking closer
     int interventions_ = 0;
     double calm_s_ = 0;
     std::array<double, 2> last_person_{};
