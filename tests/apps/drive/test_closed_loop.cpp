@@ -186,10 +186,11 @@ TEST(ClosedLoop, WithoutRoutePriorsTheCarTakesABranchButNeverGoesBetweenThem) {
 
 TEST(ClosedLoop, ObstaclesAreNeverHitAndTheCarPassesMostOnItsOwn) {
     // Four obstacles a lap. The person watching takes over when the car heads for one; none
-    // may be touched, by either driver. Today the person still steps in 4, 4 and 11 times in
-    // 10 laps (autonomy 85-95 %, 27-35 of 38-39 passages the car's own; 16 on seed 2 before the
-    // throttle forgot more slowly, 13-18 before the steering's divergence was cubed; issue [6]
-    // is to bring it to 0): bounded here so it cannot get worse.
+    // may be touched, by either driver. Today the person still steps in 2, 9 and 7 times in
+    // 10 laps (autonomy 88-97 %, 30-36 of 38-39 passages the car's own; 4, 4 and 11 before the
+    // person looked closer while evading, 16 on seed 2 before the throttle forgot more slowly,
+    // 13-18 before the steering's divergence was cubed; issue [6] is to bring it to 0):
+    // bounded here so it cannot get worse.
     for (const auto& seed : kSeeds) {
         const dh::SessionResult r = drive("obstacle", seed, 10);
         ASSERT_TRUE(r.error.empty()) << r.error;

@@ -127,11 +127,12 @@ TEST(TeacherLaps, APersonTakingOverForAnObstacleSteersRoundIt) {
             offroad_s += m.offroad_s;
             takeovers += d.sim.teacher().interventions();
         }
-    // Nearly every obstacle of every lap is a take-over (4 a lap, 3 laps, 24 runs).
-    EXPECT_GE(takeovers, 200);
-    // A late evasive pass may put a wheel on the verge: 0.5 s in all 24 runs (4.5 s, and 7
-    // collisions, when the person kept looking as far ahead as in plain driving).
-    EXPECT_LT(offroad_s, 1.0);
+    // Nearly every obstacle of every lap is a take-over: 248 of the 288 (4 a lap, 3 laps, 24
+    // runs), with those for a wheel about to leave the road.
+    EXPECT_GE(takeovers, 240);
+    // A wheel on the verge, from the careless driver's weaving or a late pass: 0.5 s in all 24
+    // runs (4.5 s, and 7 collisions, when the person looked as far ahead as in plain driving).
+    EXPECT_LE(offroad_s, 0.6);
 }
 
 TEST(TeacherLaps, LightingChangesDoNotMatterToTheTeacher) {
