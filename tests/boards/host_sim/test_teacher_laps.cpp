@@ -112,13 +112,10 @@ TEST(TeacherLaps, APersonTakingOverForAnObstacleSteersRoundIt) {
             Teacher careless(blind, d.sim.vehicle(), seed + 100);
             while (d.sim.metrics().laps < 3 && d.sim.now_s() < 300) {
                 careless.update(d.sim.now_s(), d.sim.vehicle(), nullptr);
-                const hal::RcSample own = careless.rc(d.clock.now_ns());
-                const hal::RcSample person = d.rc.latest();
-                const bool person_drives = d.sim.teacher().intervening();
-                d.servo.write(hal::Channel::kSteering,
-                              person_drives ? person.pulse[0] : own.pulse[0]);
-                d.servo.write(hal::Channel::kThrottle,
-                              person_drives ? person.pulse[1] : own.pulse[1]);
+                const hal::RcSample sticks =
+                    d.sim.teacher().intervening() ? d.rc.latest() : careless.rc(d.clock.now_ns());
+                d.servo.write(hal::Channel::kSteering, sticks.pulse[0]);
+                d.servo.write(hal::Channel::kThrottle, sticks.pulse[1]);
                 d.clock.sleep_until(d.clock.now_ns() + d.sim.frame_period_ns());
             }
             const Metrics m = d.sim.metrics();
