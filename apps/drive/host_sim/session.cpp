@@ -124,7 +124,7 @@ SessionResult run_session(const SessionOptions& o, Brain& brain, const StepHook&
     bool autonomous = false;
     double t_hand_over = o.teach_s;
     hs::Metrics at_hand_over;
-    double sum_offset = 0, n_offset = 0, in_band = 0, n_follow = 0, flagged = 0, n_auto = 0;
+    double sum_offset = 0, n_offset = 0, in_band = 0, n_follow = 0, flagged = 0, n_driving = 0;
     // Self-assessment: when the flag was last up while the car drove, and the car's mode before.
     double flag_up_s = -1e9;
     Mode before = Mode::kDisarmed;
@@ -174,12 +174,14 @@ SessionResult run_session(const SessionOptions& o, Brain& brain, const StepHook&
             at_hand_over = sim.metrics();
         }
         if (autonomous) {
-            n_auto += 1;
             if (r.predicted) matches.push_back(r.match), coherences.push_back(r.coherence);
-            flagged += r.needs_supervision ? 1 : 0;
             const bool was_auto = before == Mode::kAutoFull || before == Mode::kAutoSteer;
             // The flag counts while the car still drives, not on the take-over's own step.
             const bool still_auto = r.mode == Mode::kAutoFull || r.mode == Mode::kAutoSteer;
+            if (still_auto) {  // the share of the time the car drove itself
+                n_driving += 1;
+                flagged += r.needs_supervision ? 1 : 0;
+            }
             if (was_auto && still_auto && r.needs_supervision) flag_up_s = t;
             if (was_auto && r.mode == Mode::kOverride) {  // the person takes over
                 ++takeovers;
@@ -240,7 +242,7 @@ SessionResult run_session(const SessionOptions& o, Brain& brain, const StepHook&
         if (!planned.empty() && end.forks[i].taken == planned) ++res.fork_correct;
     }
     res.follow_in_band_pct = n_follow > 0 ? 100.0 * in_band / n_follow : 0;
-    res.supervision_flag_pct = n_auto > 0 ? 100.0 * flagged / n_auto : 0;
+    res.supervision_flag_pct = n_driving > 0 ? 100.0 * flagged / n_driving : 0;
     res.takeovers = takeovers;
     res.flag_recall_pct = takeovers > 0 ? 100.0 * flagged_takeovers / takeovers : 100.0;
     for (auto [values, out] :

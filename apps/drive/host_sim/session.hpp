@@ -70,9 +70,11 @@ struct SessionResult {
     // Share of the steps the car itself drove (auto, not the safety driver's override) at the
     // set distance from the person, within the band.
     double follow_in_band_pct = 0;
-    int obstacle_passages = 0;        // obstacles the car came within 1 m of and left behind
-    int obstacle_own_passages = 0;    // ... with nobody but the car driving while it was near
-    double supervision_flag_pct = 0;  // share of autonomous steps with needs-supervision
+    int obstacle_passages = 0;      // obstacles the car came within 1 m of and left behind
+    int obstacle_own_passages = 0;  // ... with nobody but the car driving while it was near
+    // Share of the steps the car drove itself (auto modes, not the person's take-overs) with the
+    // needs-supervision flag up.
+    double supervision_flag_pct = 0;
     // Take-overs by the person from the car (each an intervention) and the share of them the
     // needs-supervision flag preceded within the second before (100 without any).
     int takeovers = 0;

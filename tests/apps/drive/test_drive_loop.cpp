@@ -259,36 +259,53 @@ TEST(DriveLoop, OutputsAreRateLimitedAndAThrottleDropIsImmediate) {
 
 TEST(DriveLoop, AnUnsureCarAsksForHelpSlowsDownAndStopsWithNothingToSteerBy) {
     // Taught on the loop in even light, then switched on under shadow bands and exposure drift
-    // and handed over at once: its self-assessment must say it is unsure.
+    // and handed over at once: its self-assessment must say it is unsure. (Two ways at once
+    // off: here the flag is the match's and the coherence's, replayed below from each step.)
     const std::string dir = taught_storage("unsure", 25);
-    Car car("lighting", 0.5, 120, {}, dir);
+    Car car("lighting", 0.5, 120, {}, dir, [](Settings& s) { s.ambiguity_frames = 0; });
     ASSERT_EQ(car.boot.steer.state, ModelState::kLoaded);
-    int unsure_run = 0, flagged = 0, stopped = 0, cautious = 0;
+    const Settings& s = car.settings;
+    // The rule, replayed on every step: unsure for low_confidence_frames in a row raises the
+    // flag, confident_frames sure ones clear it; lost from an unrecognised view until
+    // confident_frames recognised ones (a step without a frame is neither).
+    int unsure_run = 0, sure_run = 0, recognised_run = 0;
+    bool flag = false, lost = false;
+    int flagged = 0, stopped = 0, cautious = 0;
     while (car.dev->sim.now_s() < 12) {
         // Two frames lost now and then (well inside the camera timeout): nothing to steer by.
         const double t = car.dev->sim.now_s();
         car.dev->sim.set_camera_stalled(t > 1 && std::fmod(t, 1.0) < 0.05);
         const StepRecord r = car.step();
-        if (r.mode != Mode::kAutoFull) {
-            unsure_run = 0;
-            continue;
+        const bool unrecognised = !r.predicted || r.match < r.match_lost;
+        const bool unsure =
+            unrecognised || r.match < r.match_flag || r.coherence < r.coherence_flag;
+        if (unsure) {
+            ++unsure_run, sure_run = 0;
+            if (unsure_run >= s.low_confidence_frames) flag = true;
+        } else {
+            ++sure_run, unsure_run = 0;
+            if (sure_run >= s.confident_frames) flag = false;
         }
+        if (!r.have_frame) {
+            // neither
+        } else if (unrecognised) {
+            lost = true, recognised_run = 0;
+        } else if (lost && ++recognised_run >= s.confident_frames) {
+            lost = false;
+        }
+        ASSERT_EQ(r.needs_supervision, flag) << r.stamp_ns;
+        ASSERT_EQ(r.lost, lost) << r.stamp_ns;
+        if (r.mode != Mode::kAutoFull) continue;
         // The thresholds of this step (the familiarity's, at most match_low / coherence_low).
         const learn::Params& p = brain().steer.params();
         EXPECT_LE(r.match_flag, static_cast<float>(p.match_low));
         EXPECT_LE(r.coherence_flag, static_cast<float>(p.coherence_low));
-        const bool unsure = !r.predicted || r.match < r.match_flag || r.match < r.match_lost ||
-                            r.coherence < r.coherence_flag;
-        unsure_run = unsure ? unsure_run + 1 : 0;
-        if (unsure_run >= 3) {
-            EXPECT_TRUE(r.needs_supervision) << r.stamp_ns;
-        }
         flagged += r.needs_supervision ? 1 : 0;
         if (!r.predicted) {
             EXPECT_EQ(r.out_throttle, 0.f) << r.stamp_ns;
             ++stopped;
         } else if (r.needs_supervision) {
-            const auto cautious_factor = static_cast<float>(car.settings.cautious_throttle);
+            const auto cautious_factor = static_cast<float>(s.cautious_throttle);
             EXPECT_LE(r.out_throttle, cautious_factor * r.pred_throttle + 1e-6f) << r.stamp_ns;
             ++cautious;
         }
