@@ -9,9 +9,9 @@ add_executable(solar solar/main.cpp solar/channels_cmd.cpp solar/sim_cmd.cpp
 target_link_libraries(solar PRIVATE solar::core solar::drive solar::host_sim opencv_ml opencv_videoio opencv_imgproc opencv_imgcodecs solar_plot CLI11::CLI11 nlohmann_json::nlohmann_json
                                     fmt::fmt solar::warnings)
 # `solar channels` maps run-time channel counts and layouts onto core's compile-time types (21
-# counts x 3 layouts). Under the sanitizers (host-asan) that one file is compiled unoptimised:
-# 213 -> 85 s to build it, and its tests still take seconds. (The rest of the CLI stays at -O1:
-# unoptimised, the experiment tests took 508 s instead of 90.)
+# counts x 3 layouts). In any sanitized build (the host-asan preset) that one file is compiled
+# unoptimised: 213 -> 85 s to build it, and its tests still take seconds. (The rest of the CLI
+# stays at -O1: unoptimised, the experiment tests took 508 s instead of 90.)
 if(SOLAR_SANITIZE)
   set_source_files_properties(solar/channels_cmd.cpp PROPERTIES COMPILE_OPTIONS -O0)
 endif()

@@ -356,7 +356,8 @@ int main(int argc, char** argv) {
        << fmt::format(
               "Teach {:.0f} s (the person drives), then {} autonomous laps with the "
               "person as safety driver (person following: {:.0f} s). Measured over the "
-              "autonomous part. Machine: {}.\n\n",
+              "autonomous part; \"flag up %\" is of the steps the car drove itself. Machine: "
+              "{}.\n\n",
               so.teach_s, so.laps, person_s, report["machine"].get<std::string>())
        << table << "\nPer scenario: `path.png` (top-down, coloured by mode), `steering.png` "
        << "(steering over time with the chosen mode), `linkage.png` (the steering linkage), "

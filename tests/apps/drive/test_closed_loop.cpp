@@ -227,8 +227,9 @@ TEST(SuiteTracks, RoadsOffTheShippedTracksAreFollowedOnTheirOwn) {
             EXPECT_GE(r.autonomy_pct, 99.0) << what;
             EXPECT_LE(r.mean_abs_offset_m, 0.15 * r.road_width_m) << what;
             EXPECT_EQ(r.offroad_s, 0.0) << what;
-            // The flag is up at most 10 % of the autonomous time on a road it knows (measured
-            // 0-3.2 %); under lighting_photo's light changes it is 0-11.5 %, so not held there.
+            // The flag is up at most 10 % of the time the car drove itself on a road it knows
+            // (measured 0-3.2 %); under lighting_photo's light changes it is 0-11.5 %, so not held
+            // there.
             if (track != "suite/lighting_photo") {
                 EXPECT_LE(r.supervision_flag_pct, 10.0) << what;
             }
@@ -252,8 +253,8 @@ TEST(SuiteTracks, SplitsThatMergeBackAreDrivenWithoutThePerson) {
             EXPECT_EQ(r.interventions, 0) << what;
             EXPECT_EQ(r.offroad_s, 0.0) << what;
             EXPECT_EQ(r.collisions, 0) << what;
-            // Up at most 10 % of the autonomous time (measured 1.5-8 %; 10-16 % on merge while
-            // the plain vote's coherence under a route prior was judged as well).
+            // Up at most 10 % of the time the car drove itself (measured 1.5-8 %; 10-16 % on merge
+            // while the plain vote's coherence under a route prior was judged as well).
             EXPECT_LE(r.supervision_flag_pct, 10.0) << what;
         }
     }

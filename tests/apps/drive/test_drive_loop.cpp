@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -265,17 +266,25 @@ TEST(DriveLoop, AnUnsureCarAsksForHelpSlowsDownAndStopsWithNothingToSteerBy) {
     Car car("lighting", 0.5, 120, {}, dir, [](Settings& s) { s.ambiguity_frames = 0; });
     ASSERT_EQ(car.boot.steer.state, ModelState::kLoaded);
     const Settings& s = car.settings;
+    // The README's and the DBC's figures: raised after 3 unsure steps, lowered after 10 sure
+    // ones, the car's own throttle x 0.6 meanwhile.
+    EXPECT_EQ(s.low_confidence_frames, 3);
+    EXPECT_EQ(s.confident_frames, 10);
+    EXPECT_EQ(s.cautious_throttle, 0.6);
     // The rule, replayed on every step: unsure for low_confidence_frames in a row raises the
     // flag, confident_frames sure ones clear it; lost from an unrecognised view until
-    // confident_frames recognised ones (a step without a frame is neither).
+    // confident_frames recognised ones (a step without a frame is neither; in the simulator
+    // every frame gives features). No route prior is sent, so the coherence is always judged.
     int unsure_run = 0, sure_run = 0, recognised_run = 0;
     bool flag = false, lost = false;
-    int flagged = 0, stopped = 0, cautious = 0;
+    int flagged = 0, stopped = 0, cautious = 0, raised = 0, cleared = 0, found = 0;
     while (car.dev->sim.now_s() < 12) {
         // Two frames lost now and then (well inside the camera timeout): nothing to steer by.
         const double t = car.dev->sim.now_s();
         car.dev->sim.set_camera_stalled(t > 1 && std::fmod(t, 1.0) < 0.05);
         const StepRecord r = car.step();
+        ASSERT_EQ(r.route, can::RoutePrior::kNone);
+        const bool was_flagged = flag, was_lost = lost;
         const bool unrecognised = !r.predicted || r.match < r.match_lost;
         const bool unsure =
             unrecognised || r.match < r.match_flag || r.coherence < r.coherence_flag;
@@ -295,9 +304,18 @@ TEST(DriveLoop, AnUnsureCarAsksForHelpSlowsDownAndStopsWithNothingToSteerBy) {
         }
         ASSERT_EQ(r.needs_supervision, flag) << r.stamp_ns;
         ASSERT_EQ(r.lost, lost) << r.stamp_ns;
+        raised += flag && !was_flagged ? 1 : 0;
+        cleared += was_flagged && !flag ? 1 : 0;
+        found += was_lost && !lost ? 1 : 0;
         if (r.mode != Mode::kAutoFull) continue;
-        // The thresholds of this step (the familiarity's, at most match_low / coherence_low).
+        // The thresholds of this step: the familiarity's (nothing is taught while the car drives
+        // itself), at most match_low / coherence_low.
         const learn::Params& p = brain().steer.params();
+        const auto th = brain().familiarity.thresholds(static_cast<float>(p.match_low),
+                                                       static_cast<float>(p.coherence_low));
+        EXPECT_EQ(r.match_flag, th.match_flag) << r.stamp_ns;
+        EXPECT_EQ(r.match_lost, th.match_lost) << r.stamp_ns;
+        EXPECT_EQ(r.coherence_flag, th.coherence_flag) << r.stamp_ns;
         EXPECT_LE(r.match_flag, static_cast<float>(p.match_low));
         EXPECT_LE(r.coherence_flag, static_cast<float>(p.coherence_low));
         flagged += r.needs_supervision ? 1 : 0;
@@ -313,6 +331,12 @@ TEST(DriveLoop, AnUnsureCarAsksForHelpSlowsDownAndStopsWithNothingToSteerBy) {
     EXPECT_GT(flagged, 10);
     EXPECT_GT(cautious, 10);
     EXPECT_GT(stopped, 0);
+    // Both ways of each rule were exercised.
+    EXPECT_GT(raised, 0);
+    EXPECT_GT(cleared, 0);
+    EXPECT_GT(found, 0);
+    std::printf("flag raised %d and cleared %d times, lost episodes ended %d\n", raised, cleared,
+                found);
 }
 
 TEST(DriveLoop, CanFeedbackChangesTheLinkage) {
