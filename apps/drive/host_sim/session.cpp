@@ -177,12 +177,12 @@ SessionResult run_session(const SessionOptions& o, Brain& brain, const StepHook&
             if (r.predicted) matches.push_back(r.match), coherences.push_back(r.coherence);
             const bool was_auto = before == Mode::kAutoFull || before == Mode::kAutoSteer;
             // The flag counts while the car still drives, not on the take-over's own step.
-            const bool still_auto = r.mode == Mode::kAutoFull || r.mode == Mode::kAutoSteer;
-            if (still_auto) {  // the share of the time the car drove itself
+            const bool car_drives = r.mode == Mode::kAutoFull || r.mode == Mode::kAutoSteer;
+            if (car_drives) {  // the share of the time the car drove itself
                 n_driving += 1;
                 flagged += r.needs_supervision ? 1 : 0;
             }
-            if (was_auto && still_auto && r.needs_supervision) flag_up_s = t;
+            if (was_auto && car_drives && r.needs_supervision) flag_up_s = t;
             if (was_auto && r.mode == Mode::kOverride) {  // the person takes over
                 ++takeovers;
                 if (t - flag_up_s <= 1.0) ++flagged_takeovers;
@@ -191,7 +191,6 @@ SessionResult run_session(const SessionOptions& o, Brain& brain, const StepHook&
                 const hs::RoadPoint p = sim.scenario().roads.nearest(pose.x_m, pose.y_m);
                 if (p.road >= 0) sum_offset += std::abs(p.offset_m), n_offset += 1;
             }
-            const bool car_drives = r.mode == Mode::kAutoFull || r.mode == Mode::kAutoSteer;
             if (const auto who = sim.person(); who && car_drives) {
                 const double d = std::hypot((*who)[0] - pose.x_m, (*who)[1] - pose.y_m);
                 in_band += std::abs(d - follow_m) <= band_m ? 1 : 0;
