@@ -1,6 +1,6 @@
 solar_add_gtest(NAME test_channels
   SOURCES channels/test_encode.cpp channels/test_decode.cpp channels/test_joint.cpp
-          channels/test_bias.cpp channels/test_bad_input.cpp
+          channels/test_bias.cpp channels/test_bad_input.cpp channels/test_fixed_channels.cpp
   LIBS solar::channels
   LABELS unit)
 
@@ -31,3 +31,8 @@ if(SOLAR_BUILD_TOOLS)
   target_link_libraries(test_features PRIVATE opencv_imgproc)
   target_compile_definitions(test_features PRIVATE SOLAR_TEST_OPENCV)
 endif()
+
+solar_add_gtest(NAME test_numeric
+  SOURCES numeric/test_fixed.cpp
+  LIBS solar::numeric
+  LABELS unit)

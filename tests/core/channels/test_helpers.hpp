@@ -3,7 +3,16 @@
 
 #include <gtest/gtest.h>
 
+#include <ostream>
 #include <solar/channels/channels.hpp>
+
+namespace solar::num {
+// Failure messages print fixed-point values as their decimal value.
+template <class R, int F>
+std::ostream& operator<<(std::ostream& os, Fixed<R, F> x) {
+    return os << static_cast<double>(x);
+}
+}  // namespace solar::num
 
 namespace solar::channels::test {
 
@@ -20,6 +29,7 @@ struct Config {
     static constexpr double kSumTol = std::is_same_v<S, float> ? 2e-6 : 1e-14;
 };
 
+// Floating point; the fixed-point formats have their own bounds (test_fixed_channels.cpp).
 using Configs = ::testing::Types<Config<float, 7>, Config<float, 15>, Config<float, 31>,
                                  Config<double, 7>, Config<double, 15>, Config<double, 31>>;
 

@@ -6,6 +6,7 @@
 #include <cstddef>
 
 #include "solar/channels/status.hpp"
+#include "solar/numeric/fixed_eigen.hpp"
 #include "solar/numeric/math.hpp"
 
 namespace solar::channels {
@@ -64,7 +65,7 @@ constexpr Input worst(Input a, Input b) noexcept {
 // Adds scale * code to a dense vector; touches only the active entries.
 template <class Code, class Derived>
 void accumulate(Eigen::MatrixBase<Derived>& dense, const Code& code,
-                typename Code::Scalar scale = 1) noexcept {
+                typename Code::Scalar scale = typename Code::Scalar{1}) noexcept {
     static_assert(Derived::SizeAtCompileTime == Code::kChannels, "dense size must match code");
     for (int k = 0; k < Code::kActive; ++k)
         dense(code.index(k)) += scale * code.weight[static_cast<std::size_t>(k)];

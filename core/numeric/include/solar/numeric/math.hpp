@@ -1,4 +1,4 @@
-// Scalar math used by core, routed through one namespace so fixed-point types can add overloads.
+// Scalar math used by core, in one namespace for floating and fixed point alike.
 #pragma once
 
 #include <cmath>
@@ -6,59 +6,70 @@
 #include <limits>
 #include <numbers>
 
+#include "solar/numeric/fixed_math.hpp"
+
 namespace solar::num {
 
-// The scalar types core is instantiated with. Floating point now; a fixed-point type
-// joins by providing these functions in its own namespace (found by ADL) or here.
+// The scalar types core is instantiated with: float, double, and the fixed-point formats of
+// fixed.hpp (whose functions are in fixed_math.hpp).
 template <class S>
-concept Real = std::floating_point<S>;
+concept Real = std::floating_point<S> || is_fixed_v<S>;
 
 template <Real S>
-inline constexpr S kPi = std::numbers::pi_v<S>;
+inline constexpr S kPi = [] {
+    if constexpr (std::floating_point<S>)
+        return std::numbers::pi_v<S>;
+    else
+        return S{std::numbers::pi};
+}();
 
-template <Real S>
+template <std::floating_point S>
 [[nodiscard]] inline bool is_finite(S x) noexcept {
     return std::isfinite(x);
 }
-template <Real S>
+template <std::floating_point S>
 [[nodiscard]] inline S sqrt(S x) noexcept {
     return std::sqrt(x);
 }
-template <Real S>
+template <std::floating_point S>
 [[nodiscard]] inline S cos(S x) noexcept {
     return std::cos(x);
 }
-template <Real S>
+template <std::floating_point S>
 [[nodiscard]] inline S sin(S x) noexcept {
     return std::sin(x);
 }
-template <Real S>
+template <std::floating_point S>
 [[nodiscard]] inline S atan2(S y, S x) noexcept {
     return std::atan2(y, x);
 }
-template <Real S>
+template <std::floating_point S>
 [[nodiscard]] inline S exp(S x) noexcept {
     return std::exp(x);
 }
-template <Real S>
+template <std::floating_point S>
 [[nodiscard]] inline S log(S x) noexcept {
     return std::log(x);
 }
-template <Real S>
+template <std::floating_point S>
 [[nodiscard]] inline S floor(S x) noexcept {
     return std::floor(x);
 }
-template <Real S>
+template <std::floating_point S>
 [[nodiscard]] inline S abs(S x) noexcept {
     return std::fabs(x);
 }
+template <std::floating_point S>
+[[nodiscard]] inline S pow(S x, S y) noexcept {
+    return std::pow(x, y);
+}
 // Rounds half away from zero, like std::round, returned as an int for indexing.
-template <Real S>
+template <std::floating_point S>
 [[nodiscard]] inline int round_to_int(S x) noexcept {
     return static_cast<int>(std::lround(x));
 }
 // x mod m in [0, m) for m > 0, also for negative x.
-template <Real S>
+template <std::floating_point S>
 [[nodiscard]] inline S wrap(S x, S m) noexcept {
     S r = std::fmod(x, m);
     if (r < S{0}) r += m;
