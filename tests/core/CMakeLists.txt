@@ -13,7 +13,7 @@ target_compile_definitions(test_channels_alloc PRIVATE EIGEN_RUNTIME_NO_MALLOC)
 
 solar_add_gtest(NAME test_learn
   SOURCES learn/test_qhebb.cpp learn/test_model_io.cpp learn/test_regression.cpp
-    learn/test_familiarity.cpp
+    learn/test_familiarity.cpp learn/test_qhebb_fixed.cpp
   LIBS solar::learn
   LABELS unit)
 

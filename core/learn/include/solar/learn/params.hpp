@@ -40,7 +40,7 @@ struct Params {
         auto in = [](double x, double lo, double hi) { return x >= lo && x <= hi; };
         return in(q, 0.5, 64) && in(gamma, 1e-9, 0.999) && in(gamma_positive, 0, 0.999) &&
                in(gamma_negative, 0, 1) && in(coherence_power, 0, 64) && in(marginal_power, 0, 4) &&
-               in(renormalise_below, 1e-200, 1e-3) && in(match_low, 0, 1) && in(match_high, 0, 1) &&
+               in(renormalise_below, 1e-200, 0.5) && in(match_low, 0, 1) && in(match_high, 0, 1) &&
                in(coherence_low, 0, 1) && in(coherence_high, 0, 1) &&
                divergence_power_ok(divergence_power) && static_cast<std::uint8_t>(weighting) <= 2;
     }
@@ -59,6 +59,23 @@ struct Params {
     const double limit = scalar_max * 1e-6;
     if (!(1.0 / s_min < limit)) return false;
     return 2.0 / p.q * -std::log(s_min) < std::log(limit / inputs);
+}
+
+// Whether valid parameters suit the fixed-point learner (QHebb over q16_16, roots stored in
+// uq2_14) with `inputs` input channels: q is 1, 2, 4 or 8 (powers and roots are exact chains of
+// products and integer square roots); the lazy scale stays at or above 1/256 (q16_16 holds it
+// to 0.4 % or better); the roots, at most (1/s)^(1/q), stay below 3.9 of uq2_14's 4 (q = 8:
+// below 2, where r^8 reaches the top of uq8_56); and the Gram matrix's sums (16 per input at
+// most) stay within q31_32. E.g. q 4 with renormalise_below 1/128: roots up to 3.37.
+[[nodiscard]] inline bool fits_fixed(const Params& p, double inputs) noexcept {
+    if (!p.valid()) return false;
+    if (!(p.q == 1 || p.q == 2 || p.q == 4 || p.q == 8)) return false;
+    const double s_min =
+        p.renormalise_below * (1.0 - (p.gamma > p.gamma_positive ? p.gamma : p.gamma_positive));
+    if (!(s_min >= 1.0 / 256)) return false;
+    const double root_max = std::pow(1.0 / s_min, 1.0 / p.q);
+    if (!(root_max < (p.q == 8 ? 2.0 : 3.9))) return false;
+    return inputs * 16 < 2147483648.0;
 }
 
 enum class Result : std::uint8_t {

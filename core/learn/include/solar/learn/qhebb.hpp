@@ -3,10 +3,12 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <array>
 #include <cstddef>
 #include <cstdint>
 #include <limits>
+#include <type_traits>
 
 #include "solar/channels/code.hpp"
 #include "solar/channels/decoder.hpp"
@@ -18,9 +20,34 @@ namespace solar::learn {
 
 namespace detail {
 
+// The formats a learner over scalar S keeps its state in. Floating point: S throughout, with
+// C^q's accumulation D kept beside its root. Fixed point (q16_16): the linkage's root in 16 bits
+// (uq2_14) and nothing else per element (D is its q-th power, formed exactly when an update
+// needs it, in uq8_56), sums over all inputs in q31_32, differences of roots in Q17.14.
+template <num::Real S>
+struct Formats {
+    using Link = S;    // one linkage element: C's root under the lazy scale
+    using Diff = S;    // a difference of two Link values
+    using Acc = S;     // a sum over all inputs (marginal, Gram matrix, prediction)
+    using Pow = S;     // D = Link^q, the domain updates add in
+    using Weight = S;  // an input's vote w_j (KL^p reaches 1e-9 and 20)
+    static constexpr bool kKeepsPower = true;  // D stored beside its root
+};
+template <>
+struct Formats<num::q16_16> {
+    using Link = num::uq2_14;
+    using Diff = num::Fixed<std::int32_t, 14>;
+    using Acc = num::q31_32;
+    using Pow = num::uq8_56;
+    using Weight = num::Fixed<std::int32_t, 26>;  // Q5.26: [-32, 32), 1.5e-8
+    static constexpr bool kKeepsPower = false;
+};
+
 // x^q and x^(1/q), with fast paths for q = 1, 2, 4, 8.
 template <num::Real S>
 struct Power {
+    using Link = typename Formats<S>::Link;
+    using Pow = typename Formats<S>::Pow;
     int fast = 0;  // 1, 2, 4, 8, or 0 for the general path
     S q{4};
     S inv_q{0.25};
@@ -65,6 +92,81 @@ struct Power {
                 return x > S{0} ? std::pow(x, inv_q) : S{0};
         }
     }
+    // The same in the learner's storage formats (all S here).
+    [[nodiscard]] Pow pow_link(Link x) const noexcept { return pow(x); }
+    [[nodiscard]] Pow pow_value(S x) const noexcept { return pow(x); }
+    [[nodiscard]] Link root_link(Pow x) const noexcept { return root(x); }
+};
+
+// Fixed point: q ∈ {1, 2, 4, 8} only (QHebb::fits refuses others). Powers of a uq2_14 root are
+// exact in uq8_56 for q ≤ 4 (q = 8: from r^4 truncated to 2^-28, so roots must stay below 2);
+// roots by chains of integer square roots, rounded to nearest at the end (error ≤ ½ ulp of
+// uq2_14 plus 2^-16 ulp from the truncated inner roots).
+template <>
+struct Power<num::q16_16> {
+    using S = num::q16_16;
+    using Link = num::uq2_14;
+    using Pow = num::uq8_56;
+    int fast = 4;
+    S q{4};
+
+    explicit Power(double q_in = 4) noexcept { set(q_in); }
+    void set(double q_in) noexcept {
+        q = static_cast<S>(q_in);
+        fast =
+            (q_in == 1.0 || q_in == 2.0 || q_in == 4.0 || q_in == 8.0) ? static_cast<int>(q_in) : 0;
+    }
+    [[nodiscard]] Pow pow_link(Link x) const noexcept {
+        const std::uint64_t r = x.raw();  // 14 fraction bits, below 2^16
+        switch (fast) {
+            case 1:
+                return Pow::from_raw(r << 42);
+            case 2:
+                return Pow::from_raw((r * r) << 28);
+            case 8: {
+                const std::uint64_t r4 = (r * r) * (r * r) >> 28;  // 28 fraction bits
+                if (r4 >> 32) return Pow::max();                   // r ≥ 2: r^8 ≥ 256
+                return Pow::from_raw(r4 * r4);
+            }
+            default:
+                return Pow::from_raw((r * r) * (r * r));  // 56 fraction bits, below 256
+        }
+    }
+    [[nodiscard]] Pow pow_value(S x) const noexcept { return pow_link(Link{x}); }
+    [[nodiscard]] Link root_link(Pow x) const noexcept {
+        const std::uint64_t d = x.raw();  // 56 fraction bits
+        std::uint64_t r = 0;              // the root with `bits` fraction bits
+        int bits = 0;
+        switch (fast) {
+            case 1:
+                r = d, bits = 56;
+                break;
+            case 2:
+                r = num::fx::isqrt_floor(d), bits = 28;
+                break;
+            case 8:
+                r = num::fx::isqrt_floor(num::fx::isqrt_floor(num::fx::isqrt_floor(d) << 32) << 32);
+                bits = 31;  // ((56 / 2 + 32) / 2 + 32) / 2
+                break;
+            default:
+                r = num::fx::isqrt_floor(num::fx::isqrt_floor(d) << 32), bits = 30;
+                break;
+        }
+        return Link::from_raw(num::fx::saturate<std::uint16_t>(
+            false, num::fx::shift_round(num::fx::U128{0, r}, bits - 14)));
+    }
+    [[nodiscard]] S root(S x) const noexcept {
+        switch (fast) {
+            case 1:
+                return x;
+            case 2:
+                return num::sqrt(x);
+            case 8:
+                return num::sqrt(num::sqrt(num::sqrt(x)));
+            default:
+                return num::sqrt(num::sqrt(x));
+        }
+    }
 };
 
 }  // namespace detail
@@ -76,20 +178,50 @@ struct Power {
 // every renormalisation (float increments drift otherwise). Divergence weights are computed at
 // predict time against the current marginal, so they never go stale. Large: construct it in
 // static storage or as a member of a statically allocated object, never on the stack.
+// In fixed point (S = q16_16) only the roots are stored, in 16 bits (Formats above): D is their
+// q-th power, formed exactly where an update adds to it, and the sums over inputs are exact.
+// There û comes back multiplied by a power of two that puts its largest element in [256, 512)
+// (block floating point: KL-weighted votes can be 1e-4 in all): its modes, their order,
+// positions and coherence are those of û, its evidence is relative (ratios between modes hold).
 template <int M, int K, num::Real S = float>
 class QHebb {
+    using F = detail::Formats<S>;
+    using Link = typename F::Link;
+    using Diff = typename F::Diff;
+    using Acc = typename F::Acc;
+    using Pow = typename F::Pow;
+    using Weight = typename F::Weight;
+    static constexpr bool kFixed = num::is_fixed_v<S>;
+    static_assert(!kFixed || std::is_same_v<S, num::q16_16>,
+                  "the fixed-point learner computes in q16_16 (Formats<q16_16>)");
+    static constexpr std::size_t kElements = static_cast<std::size_t>(K) * M;
+
 public:
     static_assert(M >= 1 && K >= 3, "need at least one input and three output channels");
     using Scalar = S;
     using Output = channels::Dense<S, K>;
+    // What a model file holds per element: D in floating point, the root in fixed point.
+    using Stored = std::conditional_t<F::kKeepsPower, Pow, Link>;
     static constexpr int kInputs = M;
     static constexpr int kOutputs = K;
 
-    QHebb() noexcept { reset(Params{}); }
+    QHebb() noexcept { reset(default_params()); }
 
-    // Whether p is valid and stays representable in S at this size (see fits_scalar).
+    // Params{} for floating point; for fixed point the same with renormalise_below 1/128 (the
+    // lazy scale must stay well inside q16_16, see fits_fixed).
+    [[nodiscard]] static constexpr Params default_params() noexcept {
+        Params p;
+        if constexpr (kFixed) p.renormalise_below = 1.0 / 128;
+        return p;
+    }
+
+    // Whether p is valid and stays representable in S at this size (see fits_scalar and
+    // fits_fixed).
     [[nodiscard]] static bool fits(const Params& p) noexcept {
-        return fits_scalar(p, static_cast<double>(std::numeric_limits<S>::max()), M);
+        if constexpr (kFixed)
+            return fits_fixed(p, M);
+        else
+            return fits_scalar(p, static_cast<double>(std::numeric_limits<S>::max()), M);
     }
 
     // Forgets everything and takes the given parameters; false (and no change) if invalid.
@@ -97,13 +229,13 @@ public:
         if (!fits(p)) return false;
         params_ = p;
         power_.set(p.q);
-        d_.fill(S{0});
-        root_.fill(S{0});
+        d_.fill(Pow{0});
+        root_.fill(Link{0});
         colsum_.fill(S{0});
         weight_.fill(p.weighting == Weighting::kNone ? S{1} : S{0});
         negentropy_.fill(S{0});
-        marginal_.fill(S{0});
-        gram_.fill(S{0});
+        marginal_.fill(Acc{0});
+        gram_.fill(Acc{0});
         s_ = S{1};
         samples_ = 0;
         rejected_ = 0;
@@ -160,9 +292,10 @@ public:
             const S vj = v.value[static_cast<std::size_t>(e)];
             for (int o = 0; o < a.count; ++o) {
                 const int k = a.index[static_cast<std::size_t>(o)];
-                const S dec = g * power_.pow(a.value[static_cast<std::size_t>(o)] * vj);
-                const S old = d_[at(k, j)];
-                set_element(k, j, old > dec ? old - dec : S{0});
+                const Pow dec =
+                    num::mul<Pow>(power_.pow_value(a.value[static_cast<std::size_t>(o)] * vj), g);
+                const Pow old = power_of(at(k, j));
+                set_element(k, j, old > dec ? old - dec : Pow{0});
             }
             refresh_column(j);
         }
@@ -189,12 +322,12 @@ public:
             accumulate_prediction(v, u, false, lm, divergence_power);
         if (!params_.normalise_columns) u *= power_.root(s_);
         if (params_.marginal_power > 0) {
-            S total{0};
-            for (const S m : marginal_) total += m;
-            if (total > S{0})
+            Acc total{0};
+            for (const Acc m : marginal_) total += m;
+            if (total > Acc{0})
                 for (int k = 0; k < K; ++k) {
-                    const S p = marginal_[static_cast<std::size_t>(k)] / total;
-                    u(k) = p > S{0} ? u(k) / std::pow(p, static_cast<S>(params_.marginal_power))
+                    const S p = num::div<S>(marginal_[static_cast<std::size_t>(k)], total);
+                    u(k) = p > S{0} ? u(k) / num::pow(p, static_cast<S>(params_.marginal_power))
                                     : S{0};
                 }
         }
@@ -207,28 +340,47 @@ public:
     template <class In, class Out>
     [[nodiscard]] S match(const In& v, const Out& a) const noexcept {
         if (!v.valid || !a.valid || v.count == 0 || a.count == 0) return S{0};
-        std::array<S, static_cast<std::size_t>(K)> coef{};
+        std::array<Acc, static_cast<std::size_t>(K)> coef{};
         for (int o = 0; o < a.count; ++o) {
             const int k = a.index[static_cast<std::size_t>(o)];
-            const S n = num::sqrt(gram_[static_cast<std::size_t>(k * K + k)]);
-            if (n > S{0})
-                coef[static_cast<std::size_t>(k)] += a.value[static_cast<std::size_t>(o)] / n;
+            const Acc n = num::sqrt(gram_[static_cast<std::size_t>(k * K + k)]);
+            if (n > Acc{0})
+                coef[static_cast<std::size_t>(k)] +=
+                    num::div<Acc>(a.value[static_cast<std::size_t>(o)], n);
         }
-        S dot{0}, vv{0};
-        for (int e = 0; e < v.count; ++e) {
-            const int j = v.index[static_cast<std::size_t>(e)];
-            const S vj = v.value[static_cast<std::size_t>(e)];
-            vv += vj * vj;
-            const S* col = &root_[at(0, j)];
-            for (int k = 0; k < K; ++k) dot += vj * coef[static_cast<std::size_t>(k)] * col[k];
+        Acc dot{0}, vv{0};
+        if constexpr (kFixed) {
+            // Σ_k coef_k Σ_e v_e C(k, e): the inner sums are exact in Acc, then K wide products
+            // (the floating-point order below would round every coef · C product).
+            std::array<Acc, static_cast<std::size_t>(K)> t{};
+            for (int e = 0; e < v.count; ++e) {
+                const int j = v.index[static_cast<std::size_t>(e)];
+                const S vj = v.value[static_cast<std::size_t>(e)];
+                vv += num::mul<Acc>(vj, vj);
+                const Link* col = &root_[at(0, j)];
+                for (int k = 0; k < K; ++k)
+                    t[static_cast<std::size_t>(k)] += num::mul<Acc>(vj, col[k]);
+            }
+            for (int k = 0; k < K; ++k)
+                dot += num::mul<Acc>(coef[static_cast<std::size_t>(k)],
+                                     t[static_cast<std::size_t>(k)]);
+        } else {
+            for (int e = 0; e < v.count; ++e) {
+                const int j = v.index[static_cast<std::size_t>(e)];
+                const S vj = v.value[static_cast<std::size_t>(e)];
+                vv += vj * vj;
+                const S* col = &root_[at(0, j)];
+                for (int k = 0; k < K; ++k) dot += vj * coef[static_cast<std::size_t>(k)] * col[k];
+            }
         }
-        S hh{0};
+        Acc hh{0};
         for (int k = 0; k < K; ++k)
             for (int l = 0; l < K; ++l)
-                hh += coef[static_cast<std::size_t>(k)] * coef[static_cast<std::size_t>(l)] *
-                      gram_[static_cast<std::size_t>(k * K + l)];
-        if (!(hh > S{0}) || !(vv > S{0})) return S{0};
-        const S c = dot / (num::sqrt(hh) * num::sqrt(vv));
+                hh += num::mul<Acc>(num::mul<Acc>(coef[static_cast<std::size_t>(k)],
+                                                  coef[static_cast<std::size_t>(l)]),
+                                    gram_[static_cast<std::size_t>(k * K + l)]);
+        if (!(hh > Acc{0}) || !(vv > Acc{0})) return S{0};
+        const S c = num::div<S>(dot, num::mul<Acc>(num::sqrt(hh), num::sqrt(vv)));
         return c < S{0} ? S{0} : (c > S{1} ? S{1} : c);
     }
 
@@ -250,31 +402,43 @@ public:
 
     // C(k, j), the linkage itself.
     [[nodiscard]] S linkage(int k, int j) const noexcept {
-        return power_.root(s_) * root_[at(k, j)];
+        return power_.root(s_) * S(root_[at(k, j)]);
     }
     // Σ_j C(k, j) and Σ_j C(k, j) C(l, j), from the caches the prediction and the match read.
     [[nodiscard]] S output_marginal(int k) const noexcept {
-        return power_.root(s_) * marginal_[static_cast<std::size_t>(k)];
+        return num::mul<S>(power_.root(s_), marginal_[static_cast<std::size_t>(k)]);
     }
     [[nodiscard]] S output_gram(int k, int l) const noexcept {
         const S r = power_.root(s_);
-        return r * r * gram_[static_cast<std::size_t>(k * K + l)];
+        return num::mul<S>(r * r, gram_[static_cast<std::size_t>(k * K + l)]);
     }
     // The weight input j votes with now (for divergence weighting: against today's marginal).
     [[nodiscard]] S column_weight(int j) const noexcept {
-        return weight_of(j, log_marginal(), params_.divergence_power);
+        return S(weight_of(j, log_marginal(), params_.divergence_power));
     }
 
-    // Raw state for model files: D (column-major, K per column), and its scale.
-    [[nodiscard]] const std::array<S, static_cast<std::size_t>(K) * M>& raw() const noexcept {
-        return d_;
+    // Bytes the linkage takes: D and its root (floating point), the root alone (fixed point).
+    static constexpr std::size_t kLinkageBytes =
+        (F::kKeepsPower ? kElements * sizeof(Pow) : 0) + kElements * sizeof(Link);
+
+    // Raw state for model files (column-major, K per column): D in floating point, its root
+    // in fixed point (Stored); and the scale.
+    [[nodiscard]] const std::array<Stored, kElements>& raw() const noexcept {
+        if constexpr (F::kKeepsPower)
+            return d_;
+        else
+            return root_;
     }
-    // Replaces the state with D, scale and sample count (model loading); every cache is
-    // rebuilt from D. False (and nothing changed) if p does not fit this learner.
-    bool restore(const Params& p, const std::array<S, static_cast<std::size_t>(K) * M>& d, S scale,
+    // Replaces the state with the stored elements, scale and sample count (model loading);
+    // every cache is rebuilt from them. False (and nothing changed) if p does not fit this
+    // learner.
+    bool restore(const Params& p, const std::array<Stored, kElements>& d, S scale,
                  std::uint64_t samples) noexcept {
         if (!reset(p)) return false;
-        d_ = d;
+        if constexpr (F::kKeepsPower)
+            d_ = d;
+        else
+            root_ = d;
         s_ = scale;
         samples_ = samples;
         rebuild();
@@ -288,29 +452,29 @@ private:
     [[nodiscard]] LogMarginal log_marginal() const noexcept {
         LogMarginal lm{};
         if (params_.weighting != Weighting::kDivergence) return lm;
-        S total{0};
-        for (const S m : marginal_) total += m;
-        if (!(total > S{0})) return lm;
+        Acc total{0};
+        for (const Acc m : marginal_) total += m;
+        if (!(total > Acc{0})) return lm;
         for (int k = 0; k < K; ++k) {
-            const S m = marginal_[static_cast<std::size_t>(k)];
-            lm[static_cast<std::size_t>(k)] = m > S{0} ? num::log(m / total) : S{0};
+            const Acc m = marginal_[static_cast<std::size_t>(k)];
+            lm[static_cast<std::size_t>(k)] = m > Acc{0} ? num::log(num::div<S>(m, total)) : S{0};
         }
         return lm;
     }
 
     // w_j: 1, κ_j^p (cached), or KL(p_j ‖ marginal)^power with KL = Σ p log p − Σ_k p_k log
     // m_k clamped at 0 (a few multiplications).
-    [[nodiscard]] S weight_of(int j, const LogMarginal& lm, int power) const noexcept {
+    [[nodiscard]] Weight weight_of(int j, const LogMarginal& lm, int power) const noexcept {
         if (params_.weighting != Weighting::kDivergence)
-            return weight_[static_cast<std::size_t>(j)];
+            return Weight(weight_[static_cast<std::size_t>(j)]);
         const S cs = colsum_[static_cast<std::size_t>(j)];
-        if (!(cs > S{0})) return S{0};
-        const S* col = &root_[at(0, j)];
+        if (!(cs > S{0})) return Weight{0};
+        const Link* col = &root_[at(0, j)];
         S cross{0};
-        for (int k = 0; k < K; ++k) cross += col[k] * lm[static_cast<std::size_t>(k)];
-        const S kl = negentropy_[static_cast<std::size_t>(j)] - cross / cs;
-        if (!(kl > S{0})) return S{0};
-        S w = kl;
+        for (int k = 0; k < K; ++k) cross += S(col[k]) * lm[static_cast<std::size_t>(k)];
+        const Weight kl = Weight(negentropy_[static_cast<std::size_t>(j)] - cross / cs);
+        if (!(kl > Weight{0})) return Weight{0};
+        Weight w = kl;
         for (int i = 1; i < power; ++i) w *= kl;
         return w;
     }
@@ -318,25 +482,49 @@ private:
     template <class In>
     void accumulate_prediction(const In& v, Output& u, bool weighted, const LogMarginal& lm,
                                int power) const noexcept {
-        u.setZero();
+        std::array<Acc, static_cast<std::size_t>(K)> acc{};
         for (int e = 0; e < v.count; ++e) {
             const int j = v.index[static_cast<std::size_t>(e)];
-            S f =
-                (weighted ? weight_of(j, lm, power) : S{1}) * v.value[static_cast<std::size_t>(e)];
+            Weight f = num::mul<Weight>(weighted ? weight_of(j, lm, power) : Weight{1},
+                                        v.value[static_cast<std::size_t>(e)]);
             if (params_.normalise_columns) {
                 const S cs = colsum_[static_cast<std::size_t>(j)];
                 if (!(cs > S{0})) continue;
-                f /= cs;
+                f = num::div<Weight>(f, cs);
             }
-            if (f == S{0}) continue;
-            const S* col = &root_[at(0, j)];
-            for (int k = 0; k < K; ++k) u(k) += f * col[k];
+            if (f == Weight{0}) continue;
+            const Link* col = &root_[at(0, j)];
+            for (int k = 0; k < K; ++k)
+                acc[static_cast<std::size_t>(k)] += num::mul<Acc>(f, col[k]);
+        }
+        if constexpr (kFixed) {
+            // Block floating point: û · 2^e with its largest element in [256, 512).
+            std::uint64_t largest = 0;
+            for (const Acc a : acc) largest = std::max(largest, num::fx::magnitude(a.raw()));
+            int lead = -1;
+            for (std::uint64_t m = largest; m != 0; m >>= 1) ++lead;
+            for (int k = 0; k < K; ++k) {
+                const Acc a = acc[static_cast<std::size_t>(k)];
+                const auto m = num::fx::shift_round(num::fx::U128{0, num::fx::magnitude(a.raw())},
+                                                    lead < 0 ? 0 : lead - 24);
+                u(k) = S::from_raw(num::fx::saturate<std::int32_t>(a < Acc{0}, m));
+            }
+        } else {
+            for (int k = 0; k < K; ++k) u(k) = acc[static_cast<std::size_t>(k)];
         }
     }
 
     [[nodiscard]] static constexpr std::size_t at(int k, int j) noexcept {
         return static_cast<std::size_t>(j) * static_cast<std::size_t>(K) +
                static_cast<std::size_t>(k);
+    }
+
+    // D(k, j) at flat index i: stored (floating point) or the exact power of the root (fixed).
+    [[nodiscard]] Pow power_of(std::size_t i) const noexcept {
+        if constexpr (F::kKeepsPower)
+            return d_[i];
+        else
+            return power_.pow_link(root_[i]);
     }
 
     template <class In, class Out>
@@ -359,8 +547,9 @@ private:
             const S vj = v.value[static_cast<std::size_t>(e)];
             for (int o = 0; o < u.count; ++o) {
                 const int k = u.index[static_cast<std::size_t>(o)];
-                const S x = power_.pow(u.value[static_cast<std::size_t>(o)] * vj) * inc;
-                set_element(k, j, d_[at(k, j)] + x);
+                const Pow x =
+                    num::mul<Pow>(power_.pow_value(u.value[static_cast<std::size_t>(o)] * vj), inc);
+                set_element(k, j, power_of(at(k, j)) + x);
             }
             refresh_column(j);
         }
@@ -370,29 +559,31 @@ private:
     }
 
     // Writes D(k, j) and keeps roots, column sum, marginal and Gram matrix in step. O(K).
-    void set_element(int k, int j, S value) noexcept {
+    void set_element(int k, int j, Pow value) noexcept {
         const std::size_t i = at(k, j);
-        const S old_root = root_[i];
-        const S new_root = power_.root(value);
-        const S delta = new_root - old_root;
-        d_[i] = value;
+        const Link old_root = root_[i];
+        const Link new_root = power_.root_link(value);
+        const Diff delta = Diff(new_root) - Diff(old_root);
+        if constexpr (F::kKeepsPower) d_[i] = value;
         root_[i] = new_root;
-        marginal_[static_cast<std::size_t>(k)] += delta;
-        const S* col = &root_[at(0, j)];
+        marginal_[static_cast<std::size_t>(k)] += Acc(delta);
+        const Link* col = &root_[at(0, j)];
         for (int l = 0; l < K; ++l) {
             if (l == k) continue;
-            gram_[static_cast<std::size_t>(k * K + l)] += delta * col[l];
-            gram_[static_cast<std::size_t>(l * K + k)] += delta * col[l];
+            const Acc g = num::mul<Acc>(delta, col[l]);
+            gram_[static_cast<std::size_t>(k * K + l)] += g;
+            gram_[static_cast<std::size_t>(l * K + k)] += g;
         }
-        gram_[static_cast<std::size_t>(k * K + k)] += new_root * new_root - old_root * old_root;
+        gram_[static_cast<std::size_t>(k * K + k)] +=
+            num::mul<Acc>(new_root, new_root) - num::mul<Acc>(old_root, old_root);
     }
 
     // After column j changed: its sum exactly (an increment per element would drift), and its
     // coherence weight or Σ p log p, whichever the weighting reads.
     void refresh_column(int j) noexcept {
-        const S* col = &root_[at(0, j)];
+        const Link* col = &root_[at(0, j)];
         S cs{0};
-        for (int k = 0; k < K; ++k) cs += col[k];
+        for (int k = 0; k < K; ++k) cs += S(col[k]);
         colsum_[static_cast<std::size_t>(j)] = cs;
         if (params_.weighting == Weighting::kCoherence) {
             S w{0};
@@ -401,19 +592,19 @@ private:
                 int best = 0;
                 S best_sum{-1};
                 for (int l = 0; l + 2 < K; ++l) {
-                    const S sum = col[l] + col[l + 1] + col[l + 2];
+                    const S sum = S(col[l]) + S(col[l + 1]) + S(col[l + 2]);
                     if (sum > best_sum) best_sum = sum, best = l;
                 }
-                const S kappa =
-                    channels::detail::window_coherence(col[best], col[best + 1], col[best + 2]);
-                w = std::pow(kappa, static_cast<S>(params_.coherence_power));
+                const S kappa = channels::detail::window_coherence(S(col[best]), S(col[best + 1]),
+                                                                   S(col[best + 2]));
+                w = num::pow(kappa, static_cast<S>(params_.coherence_power));
             }
             weight_[static_cast<std::size_t>(j)] = w;
         } else if (params_.weighting == Weighting::kDivergence) {
             S h{0};
             if (cs > S{0})
                 for (int k = 0; k < K; ++k) {
-                    const S p = col[k] / cs;
+                    const S p = S(col[k]) / cs;
                     if (p > S{0}) h += p * num::log(p);
                 }
             negentropy_[static_cast<std::size_t>(j)] = h;
@@ -423,7 +614,12 @@ private:
     // Folds the scale back into D (rare) and recomputes every cache from it exactly: the
     // marginal and the Gram matrix were updated by increments, whose rounding drifts in float.
     void renormalise() noexcept {
-        for (S& x : d_) x *= s_;
+        if constexpr (F::kKeepsPower) {
+            for (Pow& x : d_) x *= s_;
+        } else {
+            for (std::size_t i = 0; i < kElements; ++i)
+                root_[i] = power_.root_link(num::mul<Pow>(power_of(i), s_));
+        }
         s_ = S{1};
         rebuild();
         ++renormalisations_;
@@ -431,18 +627,18 @@ private:
 
     // Recomputes every cache from D (after loading a model, and at each renormalisation).
     void rebuild() noexcept {
-        marginal_.fill(S{0});
-        gram_.fill(S{0});
+        marginal_.fill(Acc{0});
+        gram_.fill(Acc{0});
         for (int j = 0; j < M; ++j) {
-            S* col = &root_[at(0, j)];
+            Link* col = &root_[at(0, j)];
             for (int k = 0; k < K; ++k) {
-                col[k] = power_.root(d_[at(k, j)]);
-                marginal_[static_cast<std::size_t>(k)] += col[k];
+                if constexpr (F::kKeepsPower) col[k] = power_.root(d_[at(k, j)]);
+                marginal_[static_cast<std::size_t>(k)] += Acc(col[k]);
             }
             for (int k = 0; k < K; ++k) {
-                if (col[k] == S{0}) continue;
+                if (col[k] == Link{0}) continue;
                 for (int l = k; l < K; ++l)
-                    gram_[static_cast<std::size_t>(k * K + l)] += col[k] * col[l];
+                    gram_[static_cast<std::size_t>(k * K + l)] += num::mul<Acc>(col[k], col[l]);
             }
             refresh_column(j);
         }
@@ -454,13 +650,13 @@ private:
 
     Params params_{};
     detail::Power<S> power_{};
-    std::array<S, static_cast<std::size_t>(K) * M> d_{};
-    std::array<S, static_cast<std::size_t>(K) * M> root_{};
+    std::array<Pow, F::kKeepsPower ? kElements : 0> d_{};
+    std::array<Link, kElements> root_{};
     std::array<S, static_cast<std::size_t>(M)> colsum_{};
     std::array<S, static_cast<std::size_t>(M)> weight_{};      // 1, or κ^p (coherence)
     std::array<S, static_cast<std::size_t>(M)> negentropy_{};  // Σ p log p (divergence)
-    std::array<S, static_cast<std::size_t>(K)> marginal_{};
-    std::array<S, static_cast<std::size_t>(K) * K> gram_{};
+    std::array<Acc, static_cast<std::size_t>(K)> marginal_{};
+    std::array<Acc, static_cast<std::size_t>(K) * K> gram_{};
     S s_{1};
     std::uint64_t samples_ = 0;
     std::uint64_t rejected_ = 0;

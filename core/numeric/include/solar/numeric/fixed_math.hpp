@@ -96,7 +96,23 @@ inline constexpr Table kExp2 =
     return a + (((b - a) * f + (std::uint64_t{1} << 23)) >> 24);
 }
 
-// floor(√n), and rounded to nearest (round up iff n - r² > r).
+// floor(√n) of a 64-bit integer: 32 steps of the bit-by-bit method.
+[[nodiscard]] constexpr std::uint64_t isqrt_floor(std::uint64_t x) noexcept {
+    std::uint64_t res = 0, bit = std::uint64_t{1} << 62;
+    while (bit > x) bit >>= 2;
+    while (bit != 0) {
+        if (x >= res + bit) {
+            x -= res + bit;
+            res = (res >> 1) + bit;
+        } else {
+            res >>= 1;
+        }
+        bit >>= 2;
+    }
+    return res;
+}
+
+// √n rounded to nearest (round up iff n - r² > r for r = floor(√n)).
 [[nodiscard]] constexpr std::uint64_t isqrt_round(U128 n) noexcept {
     if (n.hi == 0) {
         std::uint64_t x = n.lo, res = 0;
