@@ -582,24 +582,10 @@ int run_learner_show(const std::string& path, const std::string& part, const std
     }
     if (!prepare_out(out)) return 2;
     const int k_out = static_cast<int>(info.outputs), m_in = static_cast<int>(info.inputs);
-    // C = (s * D)^(1/q), read straight from the payload.
+    // C = (s * D)^(1/q) (floating point) or s^(1/q) * root (fixed), read from the payload.
     cv::Mat c(k_out, m_in, CV_64F);
     for (int j = 0; j < m_in; ++j)
-        for (int k = 0; k < k_out; ++k) {
-            const std::size_t at =
-                ln::kModelHeaderBytes +
-                (static_cast<std::size_t>(j) * info.outputs + static_cast<std::size_t>(k)) *
-                    info.scalar_bytes;
-            double d = 0;
-            if (info.scalar_bytes == 4) {
-                float v;
-                std::memcpy(&v, bytes.data() + at, 4);
-                d = v;
-            } else {
-                std::memcpy(&d, bytes.data() + at, 8);
-            }
-            c.at<double>(k, j) = std::pow(std::max(0.0, d * info.scale), 1.0 / info.params.q);
-        }
+        for (int k = 0; k < k_out; ++k) c.at<double>(k, j) = ln::model_linkage(info, bytes, k, j);
     const int width = std::min(1600, std::max(900, m_in * 4));
     const int height = std::min(800, std::max(200, k_out * 12));
     const cv::Mat canvas = plot::heat_map(
@@ -675,6 +661,9 @@ int run_model_info(const std::string& path, const std::string& part, bool as_jso
                     "NaN or infinite");
             case ln::LoadError::kSizeMismatch:
                 return std::string("size mismatch");
+            case ln::LoadError::kScalarMismatch:
+                return fmt::format("a {} model, not what this learner computes in",
+                                   ln::to_string(info.scalar));
             case ln::LoadError::kParamsDiffer:
                 return std::string("parameters differ from the program's");
         }
@@ -687,6 +676,7 @@ int run_model_info(const std::string& path, const std::string& part, bool as_jso
                     {"inputs", info.inputs},
                     {"outputs", info.outputs},
                     {"scalar_bytes", info.scalar_bytes},
+                    {"scalar", std::string(ln::to_string(info.scalar))},
                     {"samples", info.samples},
                     {"q", info.params.q},
                     {"gamma", info.params.gamma},
@@ -699,9 +689,8 @@ int run_model_info(const std::string& path, const std::string& part, bool as_jso
         fmt::print(
             "{}: solar qHebb model v{}, {} inputs x {} outputs, {}, {} samples, q={}, gamma={}, "
             "weighting {}, divergence power {}, {} bytes\n",
-            path, info.version, info.inputs, info.outputs,
-            info.scalar_bytes == 4 ? "float" : "double", info.samples, info.params.q,
-            info.params.gamma, static_cast<int>(info.params.weighting),
+            path, info.version, info.inputs, info.outputs, ln::to_string(info.scalar), info.samples,
+            info.params.q, info.params.gamma, static_cast<int>(info.params.weighting),
             info.params.divergence_power, bytes.size());
     } else {
         std::cerr << path << ": refused: " << reason << "\n";

@@ -94,6 +94,11 @@ TEST(ModelIo, TheDivergencePowerIsKeptAndAVersion2FileMeansPower1) {
     const ModelInfo info = inspect_model(v2);
     EXPECT_EQ(info.status, LoadError::kOk);
     EXPECT_EQ(info.params.divergence_power, 1);
+
+    // Version 3 (before the scalar format byte, 0 there: floating point) reads as it was.
+    const auto v3 = patched(bytes_of(*trained()), 4, std::uint16_t{3});
+    ASSERT_EQ(load_model(*b, v3, *scratch), LoadError::kOk);
+    EXPECT_EQ(inspect_model(v3).scalar, ScalarFormat::kFloat32);
 }
 
 TEST(ModelIo, EachDamageIsRefusedWithItsOwnErrorAndTheLearnerIsUnchanged) {
@@ -114,7 +119,7 @@ TEST(ModelIo, EachDamageIsRefusedWithItsOwnErrorAndTheLearnerIsUnchanged) {
     magic[0] = std::byte{'X'};
     EXPECT_EQ(load_model(*target, magic, *scratch), LoadError::kBadMagic);
 
-    for (const int v : {1, 4}) {  // version 1 stored stale input weights; 4 is from the future
+    for (const int v : {1, 5}) {  // version 1 stored stale input weights; 5 is from the future
         auto version = good;
         version[4] = static_cast<std::byte>(v);
         EXPECT_EQ(load_model(*target, version, *scratch), LoadError::kBadVersion);
@@ -127,7 +132,8 @@ TEST(ModelIo, EachDamageIsRefusedWithItsOwnErrorAndTheLearnerIsUnchanged) {
     auto as_double = std::make_unique<QHebb<kM, kK, double>>();
     std::vector<std::byte> double_file(model_bytes<kM, kK, double>());
     save_model(*as_double, double_file);
-    EXPECT_EQ(load_model(*target, double_file, *scratch), LoadError::kSizeMismatch);
+    EXPECT_EQ(load_model(*target, double_file, *scratch), LoadError::kScalarMismatch);
+    EXPECT_EQ(inspect_model(double_file).scalar, ScalarFormat::kFloat64);
 
     EXPECT_EQ(bytes_of(*target), before);  // untouched by every refusal
     EXPECT_EQ(load_model(*target, std::span<const std::byte>{}, *scratch), LoadError::kTruncated);

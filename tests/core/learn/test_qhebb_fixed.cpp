@@ -6,9 +6,11 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <memory>
 #include <random>
 #include <solar/learn/learn.hpp>
+#include <vector>
 
 #include "dense_reference.hpp"
 
@@ -200,6 +202,60 @@ TEST(FixedQHebb, NegativeInputsAreRefusedAndNeverReachTheLinkage) {
     EXPECT_EQ(f->update(v, fx.target(0.2)), Result::kRejectedInput);
     EXPECT_EQ(f->rejected(), 1u);
     for (const auto r : f->raw()) ASSERT_EQ(r, num::uq2_14{});
+}
+
+// A fixed model file holds the roots (2 bytes each) and names its scalar; it round-trips bit for
+// bit; a float model is refused by a fixed learner with its own error, and the reverse.
+TEST(FixedQHebb, ModelFilesRecordTheScalarAndRefuseTheOtherOne) {
+    using FixedLearner = Rig<Q>::Learner;
+    using FloatLearner = QHebb<kM, kK, float>;
+    Rig<Q> fx;
+    auto a = std::make_unique<FixedLearner>();
+    Params p = fixed_params(4);
+    p.weighting = Weighting::kDivergence;
+    ASSERT_TRUE(a->reset(p));
+    std::mt19937_64 rng(3);
+    std::uniform_real_distribution<double> unit(0.0, 1.0);
+    for (int n = 0; n < 500; ++n)
+        a->update(fx.features({unit(rng), unit(rng), unit(rng), unit(rng)}),
+                  fx.target(2 * unit(rng) - 1));
+    std::vector<std::byte> file(model_bytes<kM, kK, Q>());
+    EXPECT_EQ(file.size(), kModelHeaderBytes + kM * kK * 2 + 4);
+    ASSERT_EQ(save_model(*a, file), file.size());
+    const ModelInfo info = inspect_model(file);
+    EXPECT_EQ(info.status, LoadError::kOk);
+    EXPECT_EQ(info.scalar, ScalarFormat::kFixedQ16_16);
+    EXPECT_EQ(to_string(info.scalar), "fixed q16_16 (uq2_14 linkage)");
+    EXPECT_NEAR(model_linkage(info, file, 2, 5), static_cast<double>(a->linkage(2, 5)), 1e-4);
+
+    auto b = std::make_unique<FixedLearner>();
+    auto scratch = std::make_unique<ModelScratch<kM, kK, Q>>();
+    ASSERT_EQ(load_model(*b, file, *scratch), LoadError::kOk);
+    EXPECT_TRUE(std::equal(a->raw().begin(), a->raw().end(), b->raw().begin()));
+    EXPECT_EQ(a->scale(), b->scale());
+    const auto v = fx.features({0.2, 0.4, 0.6, 0.8});
+    FixedLearner::Output ua, ub;
+    ASSERT_TRUE(a->predict(v, ua));
+    ASSERT_TRUE(b->predict(v, ub));
+    EXPECT_EQ(ua, ub);  // the same state, the same integers
+
+    auto as_float = std::make_unique<FloatLearner>();
+    auto float_scratch = std::make_unique<ModelScratch<kM, kK, float>>();
+    EXPECT_EQ(load_model(*as_float, file, *float_scratch), LoadError::kScalarMismatch);
+    std::vector<std::byte> float_file(model_bytes<kM, kK, float>());
+    ASSERT_EQ(save_model(*as_float, float_file), float_file.size());
+    const auto before = std::vector<Rig<Q>::Learner::Stored>(b->raw().begin(), b->raw().end());
+    EXPECT_EQ(load_model(*b, float_file, *scratch), LoadError::kScalarMismatch);
+    EXPECT_TRUE(std::equal(before.begin(), before.end(), b->raw().begin()));  // untouched
+    EXPECT_EQ(to_string(LoadError::kScalarMismatch), "scalar_mismatch");
+
+    // A scale that is no q16_16 value cannot come from a fixed learner.
+    auto odd = file;
+    const double bad_scale = 0.5 + 1e-9;
+    std::memcpy(odd.data() + 120, &bad_scale, 8);
+    const std::uint32_t crc = crc32(std::span<const std::byte>(odd.data(), odd.size() - 4));
+    std::memcpy(odd.data() + odd.size() - 4, &crc, 4);
+    EXPECT_EQ(inspect_model(odd).status, LoadError::kBadValues);
 }
 
 }  // namespace
