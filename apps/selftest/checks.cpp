@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "golden_fixed_vectors.hpp"
 #include "golden_vectors.hpp"
 #include "loop_probe.hpp"
 #include "solar/learn/crc32.hpp"
@@ -223,6 +224,15 @@ Outcome check_golden(Context&) noexcept {
                    "tolerance (%.0e relative) at worst",
                    kGoldenValues, kGoldenProbes, kGoldenLessons, kGoldenProbes, d,
                    kGoldenTolerance);
+}
+
+// The fixed-point learner (q16_16) against its committed vectors: bit for bit on every CPU.
+Outcome check_golden_fixed(Context&) noexcept {
+    const int n = golden_mismatches(golden_run<num::q16_16>(), kGoldenFixedReference);
+    return outcome(n == 0 ? Verdict::kPass : Verdict::kFail,
+                   "encode %d values, decode %d pairs, %d lessons, %d predictions in q16_16: %d "
+                   "numbers differ from the committed ones (0 is bit-exact)",
+                   kGoldenValues, kGoldenProbes, kGoldenLessons, kGoldenProbes, n);
 }
 
 }  // namespace solar::selftest

@@ -54,8 +54,9 @@ Outcome check_storage(Context& c) noexcept;
 Outcome check_watchdog(Context& c) noexcept;
 Outcome check_loop(Context& c) noexcept;
 Outcome check_golden(Context& c) noexcept;
+Outcome check_golden_fixed(Context& c) noexcept;
 
-inline constexpr std::array<Check, 8> kChecks{{
+inline constexpr std::array<Check, 9> kChecks{{
     {"camera", true, true, check_camera},
     {"servo", true, true, check_servo},
     {"can", true, true, check_can},
@@ -63,6 +64,7 @@ inline constexpr std::array<Check, 8> kChecks{{
     {"storage", true, true, check_storage},
     {"watchdog", true, true, check_watchdog},
     {"learner_golden", true, true, check_golden},
+    {"learner_golden_fixed", true, true, check_golden_fixed},
     {"control_loop", true, false, check_loop},
 }};
 

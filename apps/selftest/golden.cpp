@@ -24,15 +24,31 @@ double golden_distance(const GoldenResult& got, const GoldenResult& ref) noexcep
     return worst;
 }
 
-bool write_golden_header(const GoldenResult& r, const char* path) noexcept {
+int golden_mismatches(const GoldenResult& got, const GoldenResult& ref) noexcept {
+    int n = 0;
+    const auto count = [&](const auto& a, const auto& b) {
+        for (std::size_t i = 0; i < a.size(); ++i) n += a[i] == b[i] ? 0 : 1;
+    };
+    count(got.encode_first, ref.encode_first);
+    count(got.encode_weight, ref.encode_weight);
+    count(got.decode_value, ref.decode_value);
+    count(got.decode_two, ref.decode_two);
+    count(got.predict, ref.predict);
+    n += got.linkage_sum == ref.linkage_sum ? 0 : 1;
+    n += got.samples == ref.samples ? 0 : 1;
+    return n;
+}
+
+bool write_golden_header(const GoldenResult& r, const char* path, const char* name,
+                         const char* made_by, const char* env) noexcept {
     std::FILE* f = std::fopen(path, "w");
     if (!f) return false;
     std::fprintf(f,
-                 "// The learner's golden vectors, made by the double reference on the host "
-                 "(golden_run<double>):\n// regenerate with SOLAR_WRITE_GOLDEN=<this file> "
-                 "test_selftest --gtest_filter=Golden.*\n#pragma once\n\n#include "
+                 "// The learner's golden vectors, made by %s.\n// Regenerate: %s=<this file> "
+                 "test_selftest --gtest_filter='Golden.*'\n#pragma once\n\n#include "
                  "\"golden.hpp\"\n\nnamespace solar::selftest {\n\n// clang-format off\n"
-                 "inline constexpr GoldenResult kGoldenReference{\n");
+                 "inline constexpr GoldenResult %s{\n",
+                 made_by, env, name);
     const auto ints = [&](const auto& a) {
         std::fprintf(f, "    {{");
         for (std::size_t i = 0; i < a.size(); ++i) std::fprintf(f, "%s%d", i ? ", " : "", a[i]);

@@ -1,6 +1,8 @@
 // The learner's golden vectors: encode, decode, update and predict on a small fixed problem,
 // computed for any scalar. The committed values (golden_vectors.hpp) come from the double
-// reference on the host; the car's float build must agree within kGoldenTolerance.
+// reference on the host; the car's float build must agree within kGoldenTolerance. The fixed
+// learner (q16_16) has its own (golden_fixed_vectors.hpp), met bit for bit on every CPU: its
+// results are integers (q16_16 and uq2_14 values are exact doubles, and so is their sum).
 #pragma once
 
 #include <array>
@@ -27,7 +29,7 @@ struct GoldenResult {
     std::array<double, kGoldenValues> decode_value{};    // the value back from its own code
     std::array<double, kGoldenProbes * 2> decode_two{};  // two values mixed: both modes, ascending
     std::array<double, kGoldenProbes * kGoldenOutputs> predict{};  // after the lessons
-    double linkage_sum = 0;                                        // of D after the lessons
+    double linkage_sum = 0;  // of the stored elements (D; fixed: its roots) times the scale
     std::uint64_t samples = 0;
 };
 
@@ -79,6 +81,8 @@ GoldenResult golden_run() noexcept {
     params.q = 4;
     params.gamma = 0.01;
     params.weighting = learn::Weighting::kDivergence;
+    // Fixed point folds the lazy scale back sooner (fits_fixed).
+    if constexpr (num::is_fixed_v<S>) params.renormalise_below = 1.0 / 128;
     learner.reset(params);
     const auto input = [&](Lcg& g, double& target) {
         learn::SparseInput<S, kGoldenInputs, 24> v;
@@ -108,7 +112,7 @@ GoldenResult golden_run() noexcept {
             r.predict[static_cast<std::size_t>(p * kGoldenOutputs + k)] = static_cast<double>(u(k));
     }
     double sum = 0;
-    for (const S d : learner.raw()) sum += static_cast<double>(d);
+    for (const auto d : learner.raw()) sum += static_cast<double>(d);
     r.linkage_sum = sum * static_cast<double>(learner.scale());
     r.samples = learner.samples();
     return r;
@@ -117,10 +121,16 @@ GoldenResult golden_run() noexcept {
 // How far `got` is from the committed reference, in units of the tolerance (<= 1 passes);
 // integers (first channels, samples) must match exactly (else a large number).
 double golden_distance(const GoldenResult& got, const GoldenResult& ref) noexcept;
+// How many of the numbers differ from the reference at all (0: bit-exact; the fixed learner).
+int golden_mismatches(const GoldenResult& got, const GoldenResult& ref) noexcept;
 
 }  // namespace solar::selftest
 
 namespace solar::selftest {
-// Writes the header that holds `r` as kGoldenReference (how golden_vectors.hpp was made).
-bool write_golden_header(const GoldenResult& r, const char* path) noexcept;
+// Writes the header that holds `r` as `name` (kGoldenReference: golden_vectors.hpp, from the
+// double learner; kGoldenFixedReference: golden_fixed_vectors.hpp, from the fixed one).
+bool write_golden_header(const GoldenResult& r, const char* path,
+                         const char* name = "kGoldenReference",
+                         const char* made_by = "the double reference (golden_run<double>)",
+                         const char* env = "SOLAR_WRITE_GOLDEN") noexcept;
 }  // namespace solar::selftest
