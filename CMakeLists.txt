@@ -15,9 +15,27 @@ option(SOLAR_BUILD_TOOLS "Build the host CLI and benchmarks (needs OpenCV, CLI11
 option(SOLAR_BUILD_BENCHMARKS "Build the Google Benchmark programs (with SOLAR_BUILD_TOOLS)" ON)
 set(SOLAR_SANITIZE "" CACHE STRING "Sanitizers to build with, e.g. address;undefined")
 set(SOLAR_BOARD "host_sim" CACHE STRING "Board the firmware is built for (host_sim, linux_car)")
+option(SOLAR_CORE_ONLY "Only core and the bare-metal programs for a Cortex-M3 (preset mcu)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(SolarWarnings)
+
+if(SOLAR_CORE_ONLY)
+  # A microcontroller: core, the MPS2 AN385 board and its programs, tested under
+  # qemu-system-arm. Eigen is its only dependency (headers, from the host).
+  find_path(SOLAR_EIGEN3_INCLUDE_DIR Eigen/Core PATHS /usr/include/eigen3 NO_CMAKE_FIND_ROOT_PATH
+            REQUIRED)
+  add_library(Eigen3::Eigen INTERFACE IMPORTED)
+  set_target_properties(Eigen3::Eigen PROPERTIES INTERFACE_INCLUDE_DIRECTORIES
+                                                 ${SOLAR_EIGEN3_INCLUDE_DIR})
+  add_subdirectory(core)
+  add_subdirectory(boards/mps2_an385)
+  add_subdirectory(apps/mcu)
+  enable_testing()
+  add_subdirectory(tests/mcu)
+  return()
+endif()
+
 include(SolarSanitizers)
 include(SolarDeps)
 

@@ -5,7 +5,7 @@ target_include_directories(solar_alloc_counter PUBLIC ${CMAKE_CURRENT_SOURCE_DIR
 target_link_libraries(solar_alloc_counter PRIVATE solar::warnings)
 
 # The learner's golden vectors (core only: built with every preset, tested on host and aarch64).
-add_library(solar_golden STATIC golden.cpp)
+add_library(solar_golden STATIC golden.cpp golden_write.cpp)
 target_include_directories(solar_golden PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(solar_golden PUBLIC solar::core PRIVATE solar::warnings)
 

@@ -92,7 +92,7 @@ inline constexpr Table kExp2 =
 [[nodiscard]] constexpr std::uint64_t lerp(const Table& t, std::uint64_t p) noexcept {
     const std::uint64_t i = p >> 24, f = p & 0xffffffu;
     if (i >= 256) return t[256];
-    const std::uint64_t a = t[i], b = t[i + 1];
+    const std::uint64_t a = t[static_cast<std::size_t>(i)], b = t[static_cast<std::size_t>(i + 1)];
     return a + (((b - a) * f + (std::uint64_t{1} << 23)) >> 24);
 }
 
