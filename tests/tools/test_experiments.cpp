@@ -4,6 +4,7 @@
 #include <sys/wait.h>
 #include <array>
 #include <cstdio>
+#include <filesystem>
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -19,6 +20,21 @@ nlohmann::json run_json(const std::string& args) {
     const int rc = p ? pclose(p) : -1;
     EXPECT_TRUE(WIFEXITED(rc) && WEXITSTATUS(rc) == 0) << cmd;
     return nlohmann::json::parse(out);
+}
+
+// Issue [7]'s acceptance on the loop scenario (60 s of teaching, 10 laps): the q16_16 learner,
+// shadowing the float car on the same lessons and views, decodes the same strongest mode and
+// nearly the same steering in a quarter of the linkage memory.
+TEST(ClosedLoop, OnTheLoopTheFixedLearnerDecodesAsFloatDoesInAQuarterOfTheMemory) {
+    const auto j = run_json("fxcompare --scenario loop --json --out " +
+                            (std::filesystem::temp_directory_path() / "solar_fxcompare").string());
+    EXPECT_GE(j["mode_agreement"].get<double>(), 0.995);
+    EXPECT_LE(j["steer_diff_p99_spacings"].get<double>(), 0.1);
+    EXPECT_GT(j["evidence_correlation"].get<double>(), 0.999);
+    EXPECT_LE(2 * j["linkage_bytes_fixed"].get<double>(), j["linkage_bytes_float"].get<double>());
+    EXPECT_GT(j["frames_compared"].get<double>(), 5000);
+    EXPECT_GT(j["lessons"].get<double>(), 1000);
+    EXPECT_GE(j["autonomy_float_pct"].get<double>(), 99.0);
 }
 
 TEST(ExperimentIk, QHebbSolvesTheArmAndThePriorPicksElbowUp) {

@@ -1,8 +1,10 @@
-// `solar`: the host command line of solar (channels, sim, experiment, model, learner, replay).
+// `solar`: the host command line of solar (channels, sim, experiment, model, learner, replay,
+// fxcompare).
 #include <CLI/CLI.hpp>
 
 #include "channels_cmd.hpp"
 #include "experiment_cmd.hpp"
+#include "fxcompare_cmd.hpp"
 #include "replay_cmd.hpp"
 #include "sim_cmd.hpp"
 
@@ -16,6 +18,7 @@ int main(int argc, char** argv) {
     solar::cli::add_model_command(app);
     solar::cli::add_learner_command(app);
     solar::cli::add_replay_command(app);
+    solar::cli::add_fxcompare_command(app);
     CLI11_PARSE(app, argc, argv);
     return solar::cli::exit_code();
 }
