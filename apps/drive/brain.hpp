@@ -31,9 +31,9 @@ inline constexpr std::size_t kPairHeaderBytesV1 = 16;
 
 struct Brain {
     static constexpr std::size_t kSteerBytes =
-        learn::model_bytes<config::kInputs, config::kSteerChannels, config::Scalar>();
+        learn::model_bytes<config::kInputs, config::kSteerChannels, config::LearnerScalar>();
     static constexpr std::size_t kThrottleBytes =
-        learn::model_bytes<config::kInputs, config::kThrottleChannels, config::Scalar>();
+        learn::model_bytes<config::kInputs, config::kThrottleChannels, config::LearnerScalar>();
     static constexpr std::size_t kRegressionBytes =
         learn::regression_bytes<config::kSteerChannels, config::Features::kRegressors,
                                 config::Scalar>();
@@ -46,12 +46,33 @@ struct Brain {
     config::ThrottleLearner throttle;
     config::SteerRegression regression{config::regression_params()};
     learn::Familiarity<config::Scalar> familiarity{config::familiarity_params()};
-    learn::ModelScratch<config::kInputs, config::kSteerChannels, config::Scalar> steer_scratch;
-    learn::ModelScratch<config::kInputs, config::kThrottleChannels, config::Scalar>
+    learn::ModelScratch<config::kInputs, config::kSteerChannels, config::LearnerScalar>
+        steer_scratch;
+    learn::ModelScratch<config::kInputs, config::kThrottleChannels, config::LearnerScalar>
         throttle_scratch;
+    config::LearnerInput fixed_input;  // the features in fixed point (fixed builds only)
     std::array<std::byte, kBufferBytes> buffer{};  // the model file, loaded or being saved
 
     Brain() noexcept { reset(); }
+
+    // The features' input as the learners read it: itself, or (fixed point) the copy that
+    // convert_input() made after the last features.compute.
+    [[nodiscard]] const auto& learner_input() const noexcept {
+        if constexpr (config::kFixedLearner)
+            return fixed_input;
+        else
+            return features.input;
+    }
+    void convert_input() noexcept {
+        if constexpr (config::kFixedLearner) {
+            fixed_input.clear();
+            const auto& in = features.input;
+            for (int e = 0; e < in.count; ++e)
+                fixed_input.push(in.index[static_cast<std::size_t>(e)],
+                                 config::LearnerScalar(in.value[static_cast<std::size_t>(e)]));
+            fixed_input.valid = fixed_input.valid && in.valid;
+        }
+    }
     // An empty model: what a car without a (usable) model file starts with.
     void reset() noexcept {
         steer.reset(config::learner_params());

@@ -8,7 +8,17 @@
 
 namespace solar::drive::config {
 
+// The learners' scalar, a compile-time choice: float, or fixed point (q16_16 with the linkage in
+// 16 bits, core/numeric) where the build defines SOLAR_FIXED_LEARNER (solar-drive-fixed on
+// host_sim). Features, the self-assessment's histograms, the local regressions and telemetry
+// are float either way (Scalar).
+#if defined(SOLAR_FIXED_LEARNER)
+using LearnerScalar = num::q16_16;
+#else
+using LearnerScalar = float;
+#endif
 using Scalar = float;
+inline constexpr bool kFixedLearner = num::is_fixed_v<LearnerScalar>;
 
 // Features: the road below the horizon as a 32 x 16 grid; each cell's gain-normalised luma,
 // excess green and red-blue chromaticity coded in 7 channels each (the chroma planes need an
@@ -23,12 +33,21 @@ inline constexpr int kRowsBelowHorizon = 2;  // the region starts this far below
 inline constexpr int kSteerChannels = 15;
 inline constexpr int kThrottleChannels = 9;
 inline constexpr int kModes = 3;  // modes decoded per prediction (e.g. the two fork branches)
-using SteerLayout = channels::LinearLayout<Scalar, kSteerChannels>;
-using ThrottleLayout = channels::LinearLayout<Scalar, kThrottleChannels>;
+using SteerLayout = channels::LinearLayout<LearnerScalar, kSteerChannels>;
+using ThrottleLayout = channels::LinearLayout<LearnerScalar, kThrottleChannels>;
+using FloatSteerLayout = channels::LinearLayout<Scalar, kSteerChannels>;  // the regressions'
 inline constexpr Scalar kSteerLo = -1, kSteerHi = 1, kThrottleLo = 0, kThrottleHi = 1;
+[[nodiscard]] inline SteerLayout steer_layout() noexcept {
+    return {LearnerScalar(kSteerLo), LearnerScalar(kSteerHi)};
+}
+[[nodiscard]] inline ThrottleLayout throttle_layout() noexcept {
+    return {LearnerScalar(kThrottleLo), LearnerScalar(kThrottleHi)};
+}
 
-using SteerLearner = learn::QHebb<kInputs, kSteerChannels, Scalar>;
-using ThrottleLearner = learn::QHebb<kInputs, kThrottleChannels, Scalar>;
+using SteerLearner = learn::QHebb<kInputs, kSteerChannels, LearnerScalar>;
+using ThrottleLearner = learn::QHebb<kInputs, kThrottleChannels, LearnerScalar>;
+// What the learners read: the features' input itself (float), or a copy in fixed point.
+using LearnerInput = learn::SparseInput<LearnerScalar, kInputs, Features::Input::kCapacity>;
 using SteerRegression = learn::LocalRegression<kSteerChannels, Features::kRegressors, Scalar>;
 
 // qHebb: q 4 keeps the modes apart; gamma 0.002 remembers about 500 frames (17 s at 30 fps)
@@ -65,6 +84,8 @@ inline constexpr int kPriorDivergencePower = 1;
     // measured with the plain divergence too).
     p.match_high = 0.98;
     p.coherence_high = 0.15;
+    // Fixed point folds the lazy scale back below 1/128 (q16_16 must hold 1/s: fits_fixed).
+    if constexpr (kFixedLearner) p.renormalise_below = 1.0 / 128;
     return p;
 }
 // Self-assessment relative to experience (learn::Familiarity), over the last ~1,000 frames the

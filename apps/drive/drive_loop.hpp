@@ -144,8 +144,9 @@ public:
           b_(brain),
           s_(s),
           modes_(s.safety),
-          steer_enc_(config::SteerLayout(config::kSteerLo, config::kSteerHi)),
-          throttle_enc_(config::ThrottleLayout(config::kThrottleLo, config::kThrottleHi)) {}
+          steer_enc_(config::steer_layout()),
+          throttle_enc_(config::throttle_layout()),
+          regression_enc_(config::FloatSteerLayout(config::kSteerLo, config::kSteerHi)) {}
 
     // Start-up: neutral outputs first (a restarted program must not inherit a pulse), the
     // configuration checked (refused: the car never arms), the transmit whitelist, the models.
@@ -250,6 +251,7 @@ public:
         const Authority a = refused_.empty() ? modes_.authority(in) : Authority{};
 
         const bool features_ok = frame_ && b_.features.compute(view(*frame_), s_.roi_top_row);
+        if (features_ok) b_.convert_input();
         if (features_ok) predict(r);
         update_confidence(r, features_ok, t0);
 
@@ -276,9 +278,8 @@ public:
         // Feedback judges what the car did: only while it drove itself.
         if (in.command && in.command->feedback != can::Feedback::kNone && a.learner_steers &&
             features_ok && r.predicted) {
-            const auto act = learn::output_from<config::Scalar, config::kSteerChannels>(
-                steer_enc_.encode(static_cast<float>(r.out_steer)));
-            if (b_.steer.reinforce(b_.features.input, act,
+            const auto act = steer_code(r.out_steer);
+            if (b_.steer.reinforce(b_.learner_input(), act,
                                    in.command->feedback == can::Feedback::kGood) ==
                 learn::Result::kOk)
                 ++counters_.reinforcements;
@@ -400,21 +401,22 @@ private:
     }
 
     void predict(StepRecord& r) noexcept {
-        channels::Dense<config::Scalar, config::kSteerChannels> u;
-        std::optional<channels::Dense<config::Scalar, config::kSteerChannels>> prior;
+        using L = config::LearnerScalar;
+        channels::Dense<L, config::kSteerChannels> u;
+        std::optional<channels::Dense<L, config::kSteerChannels>> prior;
         if (route_ == can::RoutePrior::kLeft)
-            prior = learn::prior_side(steer_enc_.layout(), false, 0.f,
-                                      static_cast<float>(s_.prior_softness));
+            prior = learn::prior_side(steer_enc_.layout(), false, L(0.f),
+                                      L(static_cast<float>(s_.prior_softness)));
         else if (route_ == can::RoutePrior::kRight)
-            prior = learn::prior_side(steer_enc_.layout(), true, 0.f,
-                                      static_cast<float>(s_.prior_softness));
+            prior = learn::prior_side(steer_enc_.layout(), true, L(0.f),
+                                      L(static_cast<float>(s_.prior_softness)));
         else if (route_ == can::RoutePrior::kStraight)
-            prior = learn::prior_towards(steer_enc_.layout(), 0.f, 0.3f);
+            prior = learn::prior_towards(steer_enc_.layout(), L(0.f), L(0.3f));
         // Where a route prior will pick among the modes, the vote keeps them all (the plain
         // divergence); elsewhere the learner's own power lets the most specific inputs decide
         // (config.hpp).
         if (!b_.steer.predict(
-                b_.features.input, u,
+                b_.learner_input(), u,
                 prior ? config::kPriorDivergencePower : b_.steer.params().divergence_power))
             return;
         const auto sel =
@@ -422,28 +424,34 @@ private:
         if (!sel.ok()) return;
         r.n_modes = sel.modes.count;
         for (int i = 0; i < sel.modes.count; ++i) {
-            r.mode_steer[static_cast<std::size_t>(i)] = sel.modes[i].value;
-            r.mode_evidence[static_cast<std::size_t>(i)] = sel.modes[i].evidence;
+            r.mode_steer[static_cast<std::size_t>(i)] = static_cast<float>(sel.modes[i].value);
+            r.mode_evidence[static_cast<std::size_t>(i)] =
+                static_cast<float>(sel.modes[i].evidence);
         }
         r.chosen_mode = sel.chosen;
         // With a route prior the steering comes from û ⊙ prior: at a fork whose branches are
         // too close to decode apart, it leans to the commanded side of the merged mode.
-        const channels::Mode<config::Scalar>& m = sel.weighted ? *sel.weighted : sel.mode();
+        const channels::Mode<L>& ml = sel.weighted ? *sel.weighted : sel.mode();
         if (prior) u = u.cwiseProduct(*prior);
+        // The regressions are float (for a fixed learner: its mode and vote converted; the
+        // vote's block-floating-point scale cancels in the refinement's weighted mean).
+        const channels::Mode<float> m{static_cast<float>(ml.value), static_cast<float>(ml.evidence),
+                                      static_cast<float>(ml.coherence),
+                                      static_cast<float>(ml.position)};
+        const channels::Dense<float, config::kSteerChannels> uf = u.template cast<float>();
         r.pred_steer_assoc = m.value;
-        const config::Scalar refined = b_.regression.refine(m, u, b_.features.thumb, m.value);
+        const config::Scalar refined = b_.regression.refine(m, uf, b_.features.thumb, m.value);
         if (!std::isfinite(refined)) return;  // a broken estimate is nothing to steer by: stop
         r.pred_steer = std::clamp(refined, config::kSteerLo, config::kSteerHi);
         r.evidence = m.evidence;
         r.coherence = m.coherence;
-        const auto act = learn::output_from<config::Scalar, config::kSteerChannels>(
-            steer_enc_.encode(r.pred_steer));
-        r.match = b_.steer.match(b_.features.input, act);
+        r.match = static_cast<float>(b_.steer.match(b_.learner_input(), steer_code(r.pred_steer)));
 
-        channels::Dense<config::Scalar, config::kThrottleChannels> ut;
-        if (b_.throttle.predict(b_.features.input, ut)) {
+        channels::Dense<L, config::kThrottleChannels> ut;
+        if (b_.throttle.predict(b_.learner_input(), ut)) {
             const auto ts = learn::select_mode<1>(throttle_enc_.layout(), ut);
-            if (ts.ok()) r.pred_throttle = std::clamp(ts.mode().value, 0.f, 1.f);
+            if (ts.ok())
+                r.pred_throttle = std::clamp(static_cast<float>(ts.mode().value), 0.f, 1.f);
         }
         r.predicted = true;
     }
@@ -588,17 +596,19 @@ private:
 
     void learn(const Inputs& in, StepRecord& r) noexcept {
         const auto target = static_cast<float>(std::clamp(in.stick_steer, -1.0, 1.0));
-        const auto u =
-            learn::output_from<config::Scalar, config::kSteerChannels>(steer_enc_.encode(target));
-        const auto ut = learn::output_from<config::Scalar, config::kThrottleChannels>(
-            throttle_enc_.encode(static_cast<float>(std::clamp(in.stick_throttle, 0.0, 1.0))));
-        const bool ok = b_.steer.update(b_.features.input, u) == learn::Result::kOk &&
-                        b_.throttle.update(b_.features.input, ut) == learn::Result::kOk;
+        const auto u = steer_code(target);
+        const auto ut = learn::output_from<config::LearnerScalar, config::kThrottleChannels>(
+            throttle_enc_.encode(config::LearnerScalar(
+                static_cast<float>(std::clamp(in.stick_throttle, 0.0, 1.0)))));
+        const bool ok = b_.steer.update(b_.learner_input(), u) == learn::Result::kOk &&
+                        b_.throttle.update(b_.learner_input(), ut) == learn::Result::kOk;
         if (!ok) {
             ++counters_.rejected_lessons;
             return;
         }
-        b_.regression.train(b_.features.thumb, target, u);
+        b_.regression.train(b_.features.thumb, target,
+                            learn::output_from<config::Scalar, config::kSteerChannels>(
+                                regression_enc_.encode(target)));
         // Frames the person drives by choice (not the take-overs, which are the unfamiliar
         // ones) say how familiar a taught view looks, once the learner knows something.
         if (r.predicted && r.mode == Mode::kTeach &&
@@ -612,11 +622,11 @@ private:
     // The car's own steering as a lesson, where the self-assessment is sure of it: the action
     // just executed (what the servo got), as CAN feedback reinforces.
     void self_reinforce(StepRecord& r) noexcept {
-        const auto act = learn::output_from<config::Scalar, config::kSteerChannels>(
-            steer_enc_.encode(r.out_steer));
-        const auto as = b_.steer.assess(b_.features.input, act, r.coherence);
+        const auto act = steer_code(r.out_steer);
+        const auto as =
+            b_.steer.assess(b_.learner_input(), act, config::LearnerScalar(r.coherence));
         if (!as.may_self_reinforce) return;
-        if (b_.steer.strengthen(b_.features.input, act, s_.self_reinforce_rate) !=
+        if (b_.steer.strengthen(b_.learner_input(), act, s_.self_reinforce_rate) !=
             learn::Result::kOk)
             return;
         ++counters_.self_reinforcements;
@@ -655,6 +665,13 @@ private:
     ModeMachine modes_;
     channels::Encoder<channels::Cos2Basis, config::SteerLayout> steer_enc_;
     channels::Encoder<channels::Cos2Basis, config::ThrottleLayout> throttle_enc_;
+    channels::Encoder<channels::Cos2Basis, config::FloatSteerLayout> regression_enc_;
+
+    // A steering value (stick units) as the learners' output code.
+    [[nodiscard]] auto steer_code(float steer) const noexcept {
+        return learn::output_from<config::LearnerScalar, config::kSteerChannels>(
+            steer_enc_.encode(config::LearnerScalar(steer)));
+    }
     can::Receiver receiver_;
     std::optional<hal::Frame> frame_;
     LoopCounters counters_;

@@ -89,7 +89,7 @@ bool learner() {
     }
     const double spacing = 2.0 / (mcu::kSteerChannels - 2);
     const double mean_error_spacings = error_sum / kProbes / spacing;
-    const bool ok = mean_error_spacings < 0.5;
+    const bool ok = mean_error_spacings < 0.2;  // measured 0.113 (fixed and soft float alike)
     mps2::write(ok ? "PASS learner: " : "FAIL learner: ");
     mps2::write(mcu::kScalarName);
     line(", ", mcu::kInputs, " inputs");

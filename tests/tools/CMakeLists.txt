@@ -11,3 +11,6 @@ solar_add_gtest(NAME test_experiments
   LABELS sim)
 target_compile_definitions(test_experiments PRIVATE SOLAR_CLI="$<TARGET_FILE:solar>")
 add_dependencies(test_experiments solar)
+if(TARGET solar-drive-fixed)
+  add_dependencies(test_experiments solar-drive-fixed)
+endif()

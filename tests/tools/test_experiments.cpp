@@ -24,7 +24,8 @@ nlohmann::json run_json(const std::string& args) {
 
 // Issue [7]'s acceptance on the loop scenario (60 s of teaching, 10 laps): the q16_16 learner,
 // shadowing the float car on the same lessons and views, decodes the same strongest mode and
-// nearly the same steering in a quarter of the linkage memory.
+// nearly the same steering in a quarter of the linkage memory; and the firmware built with it
+// (solar-drive-fixed) drives the loop within a point of the float car's autonomy.
 TEST(ClosedLoop, OnTheLoopTheFixedLearnerDecodesAsFloatDoesInAQuarterOfTheMemory) {
     const auto j = run_json("fxcompare --scenario loop --json --out " +
                             (std::filesystem::temp_directory_path() / "solar_fxcompare").string());
@@ -35,6 +36,8 @@ TEST(ClosedLoop, OnTheLoopTheFixedLearnerDecodesAsFloatDoesInAQuarterOfTheMemory
     EXPECT_GT(j["frames_compared"].get<double>(), 5000);
     EXPECT_GT(j["lessons"].get<double>(), 1000);
     EXPECT_GE(j["autonomy_float_pct"].get<double>(), 99.0);
+    ASSERT_TRUE(j["autonomy_fixed_pct"].is_number()) << "solar-drive-fixed did not run";
+    EXPECT_GE(j["autonomy_fixed_pct"].get<double>(), j["autonomy_float_pct"].get<double>() - 1);
 }
 
 TEST(ExperimentIk, QHebbSolvesTheArmAndThePriorPicksElbowUp) {

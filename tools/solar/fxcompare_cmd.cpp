@@ -2,13 +2,18 @@
 // the same inputs. The car drives a host_sim scenario with its float learner; on every step two
 // shadow learners of the drive configuration, one float and one q16_16, take the same lessons
 // and predict the same view, and their decoded steering, strongest mode and votes are compared.
+// Then the firmware built with the fixed learner (solar-drive-fixed) drives the same scenario.
 #include "fxcompare_cmd.hpp"
 
 #include <fmt/format.h>
 
+#include <sys/wait.h>
+
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -133,6 +138,33 @@ struct Compare {
     }
 };
 
+// The fixed learner driving: the same firmware built with it (solar-drive-fixed, next to this
+// program) on the same scenario and seed; its scenario's report, or nothing if it did not run.
+std::optional<nlohmann::json> run_fixed_drive(const std::string& scenario, const std::string& out,
+                                              std::optional<unsigned> seed, int laps,
+                                              double teach_s) {
+    std::error_code ec;
+    const auto exe =
+        std::filesystem::read_symlink("/proc/self/exe", ec).parent_path() / "solar-drive-fixed";
+    if (ec || !std::filesystem::exists(exe)) return std::nullopt;
+    std::string cmd = fmt::format("'{}' --scenario '{}' --out '{}' --laps {} --teach-s {} --json",
+                                  exe.string(), scenario, out, laps, teach_s);
+    if (seed) cmd += fmt::format(" --seed {}", *seed);
+    cmd += " 2>/dev/null";
+    FILE* p = popen(cmd.c_str(), "r");
+    if (!p) return std::nullopt;
+    std::string text;
+    std::array<char, 4096> buf{};
+    std::size_t n = 0;
+    while ((n = std::fread(buf.data(), 1, buf.size(), p)) > 0) text.append(buf.data(), n);
+    const int rc = pclose(p);
+    // 0: every threshold met, 3: a threshold missed (the report is still whole).
+    if (!WIFEXITED(rc) || (WEXITSTATUS(rc) != 0 && WEXITSTATUS(rc) != 3)) return std::nullopt;
+    const auto j = nlohmann::json::parse(text, nullptr, false);
+    if (j.is_discarded() || !j.contains("scenarios") || j["scenarios"].empty()) return std::nullopt;
+    return j["scenarios"].begin().value();
+}
+
 int run_fxcompare(const std::string& scenario, const std::string& out, std::optional<unsigned> seed,
                   int laps, double teach_s, bool json_out) {
     if (!g_float.reset(cfg::learner_params()) || !g_fixed.reset(fixed_params())) {
@@ -169,6 +201,8 @@ int run_fxcompare(const std::string& scenario, const std::string& out, std::opti
         return 2;
     }
     const Compare& c = *cmp;
+    if (!json_out) std::cerr << "  the fixed learner driving (solar-drive-fixed) ...\n";
+    const auto fixed = run_fixed_drive(scenario, out + "/fixed_drive", seed, laps, teach_s);
     const double n_lessons = std::max<double>(1, static_cast<double>(c.lessons));
     const double n_pred = static_cast<double>(c.compared + c.only_float + c.only_fixed);
     nlohmann::json j = {
@@ -188,12 +222,11 @@ int run_fxcompare(const std::string& scenario, const std::string& out, std::opti
         {"frames_only_float_decoded", c.only_float},
         {"frames_only_fixed_decoded", c.only_fixed},
         {"autonomy_float_pct", res.autonomy_pct},
-        {"autonomy_fixed_pct", nullptr},
-        {"autonomy_fixed_note",
-         "not measured: the drive app does not build with the fixed learner yet, so the fixed "
-         "learner shadows the float car instead of driving"},
+        {"autonomy_fixed_pct", fixed ? (*fixed)["autonomy_pct"] : nlohmann::json(nullptr)},
         {"offset_float_m", res.mean_abs_offset_m},
+        {"offset_fixed_m", fixed ? (*fixed)["mean_abs_offset_m"] : nlohmann::json(nullptr)},
         {"interventions_float", res.interventions},
+        {"interventions_fixed", fixed ? (*fixed)["interventions"] : nlohmann::json(nullptr)},
         {"linkage_bytes_float", FloatLearner::kLinkageBytes},
         {"linkage_bytes_fixed", FixedLearner::kLinkageBytes},
         {"update_us_float", c.ns_update_float / n_lessons / 1e3},
@@ -214,13 +247,18 @@ int run_fxcompare(const std::string& scenario, const std::string& out, std::opti
         "| linkage (bytes) | {} | {} |\n"
         "| update (µs, this machine, same run) | {:.1f} | {:.1f} |\n"
         "| predict (µs) | {:.1f} | {:.1f} |\n"
-        "| autonomy driving (%) | {:.1f} | not measured |\n",
+        "| driving: autonomy (%), interventions, mean offset (m) | {:.1f}, {}, {:.3f} | {} |\n",
         scenario, c.lessons, c.compared, cpu_name(), j["mode_agreement"].get<double>(),
         j["steer_diff_mean_spacings"].get<double>(), j["steer_diff_p99_spacings"].get<double>(),
         j["steer_diff_max_spacings"].get<double>(), j["evidence_correlation"].get<double>(),
         FloatLearner::kLinkageBytes, FixedLearner::kLinkageBytes,
         j["update_us_float"].get<double>(), j["update_us_fixed"].get<double>(),
-        j["predict_us_float"].get<double>(), j["predict_us_fixed"].get<double>(), res.autonomy_pct);
+        j["predict_us_float"].get<double>(), j["predict_us_fixed"].get<double>(), res.autonomy_pct,
+        res.interventions, res.mean_abs_offset_m,
+        fixed ? fmt::format("{:.1f}, {}, {:.3f}", (*fixed)["autonomy_pct"].get<double>(),
+                            (*fixed)["interventions"].get<int>(),
+                            (*fixed)["mean_abs_offset_m"].get<double>())
+              : std::string("solar-drive-fixed did not run"));
     std::ofstream(out + "/report.md") << md;
     std::cout << (json_out ? j.dump() + "\n" : md);
     return 0;

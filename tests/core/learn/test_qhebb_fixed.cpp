@@ -56,9 +56,9 @@ Params fixed_params(double q) {
 
 class FixedEquivalence : public ::testing::TestWithParam<double> {};
 
-// The linkage after 10,000 lessons: within 0.2 % of its largest element of the dense reference
-// (1 % for q = 8, whose r^8 is formed from r^4 truncated to 2^-28); each update rounds the
-// touched roots to 2^-14 of the lazily scaled value. Measured: 0.03 % (q 1, 2, 4), 0.36 % (8).
+// The linkage after 10,000 lessons: within 0.1 % of its largest element of the dense reference
+// (0.6 % for q = 8, whose r^8 is formed from r^4 truncated to 2^-28); each update rounds the
+// touched roots to 2^-14 of the lazily scaled value. Measured: 0.01-0.03 % (q 1, 2, 4), 0.36 % (8).
 TEST_P(FixedEquivalence, TheFixedLearnerFollowsTheDenseReference) {
     const double q = GetParam();
     const Params p = fixed_params(q);
@@ -85,9 +85,49 @@ TEST_P(FixedEquivalence, TheFixedLearnerFollowsTheDenseReference) {
                              std::abs(static_cast<double>(learner->linkage(k, j)) - ref.c(k, j)));
     std::printf("q %g: worst |C - C_ref| = %.2e of max %.3f (%.2f %%)\n", q, worst, cmax,
                 100 * worst / cmax);
-    EXPECT_LT(worst, (q == 8 ? 0.01 : 0.002) * cmax);
+    EXPECT_LT(worst, (q == 8 ? 0.006 : 0.001) * cmax);
 }
 INSTANTIATE_TEST_SUITE_P(Q, FixedEquivalence, ::testing::Values(1.0, 2.0, 4.0, 8.0));
+
+// At the drive's slow rates (γ 0.002 for the steering, 0.0005 for the throttle) a lesson moves a
+// root by a few units of 2^-14 at most: the lessons must still add up as in double.
+class FixedSlowRates : public ::testing::TestWithParam<double> {};
+TEST_P(FixedSlowRates, TheFixedLearnerFollowsTheDenseReference) {
+    const double gamma = GetParam();
+    Params p = fixed_params(4);
+    p.gamma = gamma;
+    Rig<Q> fx;
+    auto learner = std::make_unique<Rig<Q>::Learner>();
+    ASSERT_TRUE(learner->reset(p));
+    DenseQHebb ref(kK, kM, 4, gamma);
+    std::mt19937_64 rng(43);
+    std::uniform_real_distribution<double> unit(0.0, 1.0), out(-1.0, 1.0);
+    for (int n = 0; n < 20000; ++n) {
+        std::array<double, kPix> x{};
+        for (double& xi : x) xi = unit(rng) * (n % 3 == 0 ? 1.0 : 0.3);
+        const auto v = fx.features(x);
+        const auto u = fx.target(out(rng));
+        ASSERT_EQ(learner->update(v, u), Result::kOk);
+        ref.update(as_pairs(v), as_pairs(u));
+    }
+    const double cmax = ref.c.cwiseAbs().maxCoeff();
+    double worst = 0, sum_ref = 0, sum_fixed = 0;
+    for (int k = 0; k < kK; ++k)
+        for (int j = 0; j < kM; ++j) {
+            const double c = static_cast<double>(learner->linkage(k, j));
+            worst = std::max(worst, std::abs(c - ref.c(k, j)));
+            sum_ref += ref.c(k, j), sum_fixed += c;
+        }
+    std::printf(
+        "gamma %g: %llu renormalisations; worst |C - C_ref| = %.2e of max %.3f (%.2f %%); "
+        "sum of C %.4f against %.4f\n",
+        gamma, static_cast<unsigned long long>(learner->renormalisations()), worst, cmax,
+        100 * worst / cmax, sum_fixed, sum_ref);
+    EXPECT_GE(learner->renormalisations(), 1u);
+    EXPECT_LT(worst, 0.005 * cmax);                    // measured 0.08 % and 0.21 %
+    EXPECT_NEAR(sum_fixed, sum_ref, 0.002 * sum_ref);  // measured 0.02 % and 0.06 %
+}
+INSTANTIATE_TEST_SUITE_P(Gamma, FixedSlowRates, ::testing::Values(0.002, 0.0005));
 
 // What the car reads: the strongest mode, its coherence and the match, with KL weighting
 // cubed (the drive's configuration), on the same lessons in fixed and in double.
@@ -119,7 +159,7 @@ TEST(FixedQHebb, PredictionsDecodeToTheSameModesAsDouble) {
         ASSERT_EQ(ld->update(db.features(x), db.target(y)), Result::kOk);
     }
     int agree = 0, n_probe = 0;
-    double worst_diff = 0, worst_match = 0;
+    double worst_diff = 0, worst_match = 0, worst_coherence = 0;
     const double spacing = 2.0 / (kK - 2);
     for (int n = 0; n < 2000; ++n) {
         std::array<double, kPix> x{};
@@ -132,12 +172,20 @@ TEST(FixedQHebb, PredictionsDecodeToTheSameModesAsDouble) {
         const auto mf = ch::decode_local<2>(fx.out.layout(), uf);
         const auto md = ch::decode_local<2>(db.out.layout(), ud);
         ASSERT_GT(md.count, 0);
+        ASSERT_GT(mf.count, 0);
         ++n_probe;
         // A near tie between two modes may fall either way: compare the mode that decodes
         // nearest to double's strongest.
-        if (mf.count > 0 &&
-            std::abs(static_cast<double>(mf[0].value) - md[0].value) < 0.5 * spacing)
+        if (std::abs(static_cast<double>(mf[0].value) - md[0].value) < 0.5 * spacing) {
             ++agree;
+            // A mode half-way between channels decodes in two windows of nearly equal
+            // evidence, with different coherence: either is right (the fork's ±0.6 sit there).
+            const double frac = md[0].position - std::floor(md[0].position);
+            if (std::abs(frac - 0.5) > 0.02)
+                worst_coherence =
+                    std::max(worst_coherence,
+                             std::abs(static_cast<double>(mf[0].coherence) - md[0].coherence));
+        }
         double best = 1e9;
         for (const auto& m : mf)
             best = std::min(best, std::abs(static_cast<double>(m.value) - md[0].value));
@@ -160,11 +208,12 @@ TEST(FixedQHebb, PredictionsDecodeToTheSameModesAsDouble) {
     }
     std::printf(
         "strongest mode agrees %d of %d; worst distance to double's %.4f spacings; "
-        "worst match difference %.2e\n",
-        agree, n_probe, worst_diff, worst_match);
-    EXPECT_GE(agree, n_probe * 99 / 100);
-    EXPECT_LT(worst_diff, 0.1);
-    EXPECT_LT(worst_match, 2e-3);
+        "worst match difference %.2e; worst coherence difference %.2e\n",
+        agree, n_probe, worst_diff, worst_match, worst_coherence);
+    EXPECT_GE(agree, n_probe * 995 / 1000);  // the 0.995 (measured 1,994 of 2,000)
+    EXPECT_LT(worst_diff, 0.05);             // measured 0.01
+    EXPECT_LT(worst_coherence, 1e-3);        // block floating point keeps the coherence
+    EXPECT_LT(worst_match, 5e-4);            // measured 4e-5
 }
 
 TEST(FixedQHebb, TheLinkageTakesTwoBytesAnElementAFloatLearnerEight) {
@@ -249,7 +298,7 @@ TEST(FixedQHebb, ModelFilesRecordTheScalarAndRefuseTheOtherOne) {
     EXPECT_TRUE(std::equal(before.begin(), before.end(), b->raw().begin()));  // untouched
     EXPECT_EQ(to_string(LoadError::kScalarMismatch), "scalar_mismatch");
 
-    // A scale that is no q16_16 value cannot come from a fixed learner.
+    // A scale that is no q31_32 value cannot come from a fixed learner.
     auto odd = file;
     const double bad_scale = 0.5 + 1e-9;
     std::memcpy(odd.data() + 120, &bad_scale, 8);

@@ -31,7 +31,7 @@ namespace solar::learn {
 //       >= 0); fixed point the root D^(1/q) as uq2_14 (raw u16, every value valid)
 //   end u32 CRC-32 of every byte before it
 // The scale lies in [renormalise_below, 1] (it is folded back into D before it falls below);
-// a fixed-point scale is a q16_16 value. Versions 2 and 3 had 0 at 7 (floating point). Version
+// a fixed-point scale is a q31_32 value. Versions 2 and 3 had 0 at 7 (floating point). Version
 // 2 had 0 at 106 and is read with divergence_power 1 (what it meant). Version 1 also stored the
 // input weights; they are derived from D now (version 1 is refused).
 inline constexpr std::array<char, 4> kModelMagic{'S', 'Q', 'H', 'B'};
@@ -207,7 +207,7 @@ struct ModelInfo {
                          : fixed ? static_cast<double>(num::q16_16{p.renormalise_below})
                                  : p.renormalise_below;
     const bool scale_ok = info.scale >= floor && info.scale <= 1.0 &&
-                          (!fixed || static_cast<double>(num::q16_16{info.scale}) == info.scale);
+                          (!fixed || static_cast<double>(num::q31_32{info.scale}) == info.scale);
     bool values_ok = scale_ok && info.scalar != ScalarFormat::kUnknown;
     const std::size_t n = static_cast<std::size_t>(info.inputs) * info.outputs;
     for (std::size_t i = 0; values_ok && !fixed && i < n; ++i) {
@@ -278,7 +278,7 @@ std::size_t save_model(const QHebb<M, K, S>& learner, std::span<std::byte> out) 
     put<std::uint8_t>(out, 105, p.normalise_columns ? 1 : 0);
     put<std::uint8_t>(out, 106, static_cast<std::uint8_t>(p.divergence_power));
     put<std::uint64_t>(out, 112, learner.samples());
-    put<double>(out, 120, static_cast<double>(learner.scale()));
+    put<double>(out, 120, static_cast<double>(learner.raw_scale()));
     const std::size_t d_bytes = learner.raw().size() * sizeof(Stored);
     std::memcpy(out.data() + kModelHeaderBytes, learner.raw().data(), d_bytes);
     put<std::uint32_t>(out, n - 4, crc32(std::span<const std::byte>(out.data(), n - 4)));
@@ -312,7 +312,8 @@ LoadError load_model(QHebb<M, K, S>& learner, std::span<const std::byte> in,
     if (!QHebb<M, K, S>::fits(info.params)) return LoadError::kBadParams;
     const std::size_t d_bytes = scratch.d.size() * sizeof(scratch.d[0]);
     std::memcpy(scratch.d.data(), in.data() + kModelHeaderBytes, d_bytes);  // checked by inspect
-    learner.restore(info.params, scratch.d, static_cast<S>(info.scale), info.samples);
+    learner.restore(info.params, scratch.d, typename QHebb<M, K, S>::Scale(info.scale),
+                    info.samples);
     return LoadError::kOk;
 }
 

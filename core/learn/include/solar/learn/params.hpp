@@ -63,10 +63,11 @@ struct Params {
 
 // Whether valid parameters suit the fixed-point learner (QHebb over q16_16, roots stored in
 // uq2_14) with `inputs` input channels: q is 1, 2, 4 or 8 (powers and roots are exact chains of
-// products and integer square roots); the lazy scale stays at or above 1/256 (q16_16 holds it
-// to 0.4 % or better); the roots, at most (1/s)^(1/q), stay below 3.9 of uq2_14's 4 (q = 8:
-// below 2, where r^8 reaches the top of uq8_56); and the Gram matrix's sums (16 per input at
-// most) stay within q31_32. E.g. q 4 with renormalise_below 1/128: roots up to 3.37.
+// products and integer square roots); the lazy scale (kept in q31_32) stays at or above 1/256
+// and each rate moves it by 64 units of 2^-32 or more there; the roots, at most (1/s)^(1/q), stay
+// below 3.9 of uq2_14's 4 (q = 8: below 2, where r^8 reaches the top of uq8_56); and the Gram
+// matrix's sums (16 per input at most) stay within q31_32. E.g. q 4 with renormalise_below 1/128:
+// roots up to 3.37.
 [[nodiscard]] inline bool fits_fixed(const Params& p, double inputs) noexcept {
     if (!p.valid()) return false;
     if (!(p.q == 1 || p.q == 2 || p.q == 4 || p.q == 8)) return false;
@@ -75,6 +76,9 @@ struct Params {
     if (!(s_min >= 1.0 / 256)) return false;
     const double root_max = std::pow(1.0 / s_min, 1.0 / p.q);
     if (!(root_max < (p.q == 8 ? 2.0 : 3.9))) return false;
+    // The scale (q31_32) must still decay visibly at its smallest: γ s 2^32 of at least 64 units.
+    for (const double g : {p.gamma, p.gamma_positive, p.gamma_negative})
+        if (g > 0 && g * s_min * 4294967296.0 < 64) return false;
     return inputs * 16 < 2147483648.0;
 }
 

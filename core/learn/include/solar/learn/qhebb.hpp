@@ -31,6 +31,7 @@ struct Formats {
     using Acc = S;     // a sum over all inputs (marginal, Gram matrix, prediction)
     using Pow = S;     // D = Link^q, the domain updates add in
     using Weight = S;  // an input's vote w_j (KL^p reaches 1e-9 and 20)
+    using Scale = S;   // the lazy scale s (it decays by a factor 1 - γ, γ down to 5e-4)
     static constexpr bool kKeepsPower = true;  // D stored beside its root
 };
 template <>
@@ -40,6 +41,7 @@ struct Formats<num::q16_16> {
     using Acc = num::q31_32;
     using Pow = num::uq8_56;
     using Weight = num::Fixed<std::int32_t, 26>;  // Q5.26: [-32, 32), 1.5e-8
+    using Scale = num::q31_32;  // q16_16 would stall: (1 - γ) s rounds back to s below γ 2^-16/s
     static constexpr bool kKeepsPower = false;
 };
 
@@ -180,7 +182,7 @@ struct Power<num::q16_16> {
 // static storage or as a member of a statically allocated object, never on the stack.
 // In fixed point (S = q16_16) only the roots are stored, in 16 bits (Formats above): D is their
 // q-th power, formed exactly where an update adds to it, and the sums over inputs are exact.
-// There û comes back multiplied by a power of two that puts its largest element in [256, 512)
+// There û comes back multiplied by a power of two that puts its largest element in [1, 2)
 // (block floating point: KL-weighted votes can be 1e-4 in all): its modes, their order,
 // positions and coherence are those of û, its evidence is relative (ratios between modes hold).
 template <int M, int K, num::Real S = float>
@@ -199,6 +201,7 @@ class QHebb {
 public:
     static_assert(M >= 1 && K >= 3, "need at least one input and three output channels");
     using Scalar = S;
+    using Scale = typename F::Scale;  // the lazy scale's format (S, or q31_32 in fixed point)
     using Output = channels::Dense<S, K>;
     // What a model file holds per element: D in floating point, the root in fixed point.
     using Stored = std::conditional_t<F::kKeepsPower, Pow, Link>;
@@ -236,7 +239,7 @@ public:
         negentropy_.fill(S{0});
         marginal_.fill(Acc{0});
         gram_.fill(Acc{0});
-        s_ = S{1};
+        s_ = Scale{1};
         samples_ = 0;
         rejected_ = 0;
         renormalisations_ = 0;
@@ -264,7 +267,9 @@ public:
     [[nodiscard]] std::uint64_t samples() const noexcept { return samples_; }
     [[nodiscard]] std::uint64_t rejected() const noexcept { return rejected_; }
     [[nodiscard]] std::uint64_t renormalisations() const noexcept { return renormalisations_; }
-    [[nodiscard]] S scale() const noexcept { return s_; }
+    [[nodiscard]] S scale() const noexcept { return S(s_); }
+    // The scale in its own format (what model files store).
+    [[nodiscard]] Scale raw_scale() const noexcept { return s_; }
 
     // A demonstration: input v was seen with output code u.
     template <class In, class Out>
@@ -286,7 +291,7 @@ public:
     Result reinforce(const In& v, const Out& a, bool positive) noexcept {
         if (positive) return accumulate(v, a, params_.gamma_positive);
         if (!check(v, a)) return v.valid ? Result::kRejectedOutput : Result::kRejectedInput;
-        const S g = static_cast<S>(params_.gamma_negative) / s_;
+        const Scale g = num::div<Scale>(Scale(params_.gamma_negative), s_);
         for (int e = 0; e < v.count; ++e) {
             const int j = v.index[static_cast<std::size_t>(e)];
             const S vj = v.value[static_cast<std::size_t>(e)];
@@ -320,7 +325,7 @@ public:
         accumulate_prediction(v, u, true, lm, divergence_power);
         if (params_.weighting != Weighting::kNone && !(u.sum() > S{0}))
             accumulate_prediction(v, u, false, lm, divergence_power);
-        if (!params_.normalise_columns) u *= power_.root(s_);
+        if (!params_.normalise_columns) u *= power_.root(S(s_));
         if (params_.marginal_power > 0) {
             Acc total{0};
             for (const Acc m : marginal_) total += m;
@@ -402,14 +407,14 @@ public:
 
     // C(k, j), the linkage itself.
     [[nodiscard]] S linkage(int k, int j) const noexcept {
-        return power_.root(s_) * S(root_[at(k, j)]);
+        return power_.root(S(s_)) * S(root_[at(k, j)]);
     }
     // Σ_j C(k, j) and Σ_j C(k, j) C(l, j), from the caches the prediction and the match read.
     [[nodiscard]] S output_marginal(int k) const noexcept {
-        return num::mul<S>(power_.root(s_), marginal_[static_cast<std::size_t>(k)]);
+        return num::mul<S>(power_.root(S(s_)), marginal_[static_cast<std::size_t>(k)]);
     }
     [[nodiscard]] S output_gram(int k, int l) const noexcept {
-        const S r = power_.root(s_);
+        const S r = power_.root(S(s_));
         return num::mul<S>(r * r, gram_[static_cast<std::size_t>(k * K + l)]);
     }
     // The weight input j votes with now (for divergence weighting: against today's marginal).
@@ -432,7 +437,7 @@ public:
     // Replaces the state with the stored elements, scale and sample count (model loading);
     // every cache is rebuilt from them. False (and nothing changed) if p does not fit this
     // learner.
-    bool restore(const Params& p, const std::array<Stored, kElements>& d, S scale,
+    bool restore(const Params& p, const std::array<Stored, kElements>& d, Scale scale,
                  std::uint64_t samples) noexcept {
         if (!reset(p)) return false;
         if constexpr (F::kKeepsPower)
@@ -457,7 +462,11 @@ private:
         if (!(total > Acc{0})) return lm;
         for (int k = 0; k < K; ++k) {
             const Acc m = marginal_[static_cast<std::size_t>(k)];
-            lm[static_cast<std::size_t>(k)] = m > Acc{0} ? num::log(num::div<S>(m, total)) : S{0};
+            // A share too small for S (fixed point: below 2^-17) is its smallest positive value,
+            // not log 0.
+            S p = num::div<S>(m, total);
+            if (!(p > S{0})) p = std::numeric_limits<S>::min();
+            lm[static_cast<std::size_t>(k)] = m > Acc{0} ? num::log(p) : S{0};
         }
         return lm;
     }
@@ -498,7 +507,8 @@ private:
                 acc[static_cast<std::size_t>(k)] += num::mul<Acc>(f, col[k]);
         }
         if constexpr (kFixed) {
-            // Block floating point: û · 2^e with its largest element in [256, 512).
+            // Block floating point: û · 2^e with its largest element in [1, 2) (the decoders square
+            // sums of three channels: they stay far inside q16_16).
             std::uint64_t largest = 0;
             for (const Acc a : acc) largest = std::max(largest, num::fx::magnitude(a.raw()));
             int lead = -1;
@@ -506,7 +516,7 @@ private:
             for (int k = 0; k < K; ++k) {
                 const Acc a = acc[static_cast<std::size_t>(k)];
                 const auto m = num::fx::shift_round(num::fx::U128{0, num::fx::magnitude(a.raw())},
-                                                    lead < 0 ? 0 : lead - 24);
+                                                    lead < 0 ? 0 : lead - 16);
                 u(k) = S::from_raw(num::fx::saturate<std::int32_t>(a < Acc{0}, m));
             }
         } else {
@@ -540,8 +550,8 @@ private:
     Result accumulate(const In& v, const Out& u, double rate) noexcept {
         if (!check(v, u)) return v.valid ? Result::kRejectedOutput : Result::kRejectedInput;
         if (rate <= 0) return Result::kOk;
-        s_ *= static_cast<S>(1.0 - rate);
-        const S inc = static_cast<S>(rate) / s_;
+        s_ *= Scale(1.0 - rate);
+        const Scale inc = num::div<Scale>(Scale(rate), s_);
         for (int e = 0; e < v.count; ++e) {
             const int j = v.index[static_cast<std::size_t>(e)];
             const S vj = v.value[static_cast<std::size_t>(e)];
@@ -554,7 +564,7 @@ private:
             refresh_column(j);
         }
         ++samples_;
-        if (s_ < static_cast<S>(params_.renormalise_below)) renormalise();
+        if (s_ < Scale(params_.renormalise_below)) renormalise();
         return Result::kOk;
     }
 
@@ -620,7 +630,7 @@ private:
             for (std::size_t i = 0; i < kElements; ++i)
                 root_[i] = power_.root_link(num::mul<Pow>(power_of(i), s_));
         }
-        s_ = S{1};
+        s_ = Scale{1};
         rebuild();
         ++renormalisations_;
     }
@@ -657,7 +667,7 @@ private:
     std::array<S, static_cast<std::size_t>(M)> negentropy_{};  // Σ p log p (divergence)
     std::array<Acc, static_cast<std::size_t>(K)> marginal_{};
     std::array<Acc, static_cast<std::size_t>(K) * K> gram_{};
-    S s_{1};
+    Scale s_{1};
     std::uint64_t samples_ = 0;
     std::uint64_t rejected_ = 0;
     std::uint64_t renormalisations_ = 0;
