@@ -11,7 +11,13 @@ if sed -n '/^Linker script and memory map/,$p' "$map" | grep -E "$heap" | grep -
   echo "FAIL heap: malloc or free is linked ($map)"
   exit 1
 fi
-echo "PASS heap: no malloc or free in $map"
+# And in the symbol table (a long section name puts its address on the next line of the map).
+nm=${size%size}nm
+if "$nm" "$elf" | grep -Ewq '_?(malloc|free)(_r)?'; then
+  echo "FAIL heap: malloc or free is in $elf"
+  exit 1
+fi
+echo "PASS heap: no malloc or free in $map or in the symbol table"
 "$size" "$elf"
 
 out=$(timeout 240 "$qemu" -M mps2-an385 -cpu cortex-m3 -nographic -monitor none -serial none \

@@ -141,6 +141,19 @@ TEST(Fixed, WideProductsAndQuotientsMatchA128BitReference) {
     EXPECT_NEAR(d(div<q16_16>(uq8_56{0.75}, q16_16{3})), 0.25, 1e-12);
 }
 
+// The corners a review found: a double converted with one rounding where 2^52 <= |x| 2^F < 2^53
+// (adding 0.5 first rounded twice), atan2 of wide formats, round_to_int beyond int.
+TEST(Fixed, EdgeCasesRoundOnceAndClamp) {
+    const double x = (std::ldexp(1.0, 52) + 1) * std::ldexp(1.0, -56);  // in [1/16, 1/8)
+    EXPECT_EQ(uq8_56{x}.raw(), (std::uint64_t{1} << 52) + 1);
+    EXPECT_EQ(q16_16{0.49999999999999994 * ulp<q16_16>()}, q16_16{});
+    EXPECT_NEAR(d(atan2(q31_32{1 - std::ldexp(1.0, -32)}, q31_32{2})), std::atan2(1.0, 2.0), 2e-6);
+    EXPECT_NEAR(d(atan2(q31_32{-3e8}, q31_32{1e9})), std::atan2(-3e8, 1e9), 2e-6);
+    EXPECT_EQ(round_to_int(q31_32::max()), 2147483647);
+    EXPECT_EQ(round_to_int(q31_32::lowest()), -2147483647 - 1);
+    EXPECT_EQ(d(div<q16_16>(q16_16{}, q16_16{3})), 0.0);
+}
+
 TEST(Fixed, ConvertsBetweenFormatsRounded) {
     EXPECT_EQ(d(q16_16{uq2_14{1.5}}), 1.5);
     EXPECT_EQ(d(uq2_14{q16_16::from_raw(3)}), ulp<uq2_14>());  // 0.75 ulp of uq2_14 rounds up

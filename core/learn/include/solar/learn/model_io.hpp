@@ -298,7 +298,8 @@ LoadError load_model(QHebb<M, K, S>& learner, std::span<const std::byte> in,
     const ModelInfo info = inspect_model(in);
     const bool header = in.size() >= kModelHeaderBytes + 4 &&
                         (info.status == LoadError::kTruncated || info.status == LoadError::kOk);
-    // A float model in a fixed build, or the reverse, says so before anything else.
+    // A float model in a fixed build, or the reverse, says so before a size mismatch (once the
+    // header is whole and its checksum good).
     if (header && info.scalar != scalar_format_of<S>()) return LoadError::kScalarMismatch;
     if (info.status == LoadError::kTruncated && header &&
         (info.inputs != static_cast<std::uint32_t>(M) ||

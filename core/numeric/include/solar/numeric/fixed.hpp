@@ -231,11 +231,15 @@ private:
     static constexpr Rep from_double(double v) noexcept {
         if (v != v) return Rep{0};
         const bool neg = v < 0;
-        const double scaled = (neg ? -v : v) * fx::pow2(Frac) + 0.5;
+        // Scaling by a power of two is exact; the integer part too (below 2^64), and so is
+        // what is left of it: one rounding, ties away from zero.
+        const double scaled = (neg ? -v : v) * fx::pow2(Frac);
         const double limit = static_cast<double>(fx::max_magnitude<Rep>(neg));
         if (!(scaled < limit))
             return neg ? std::numeric_limits<Rep>::min() : std::numeric_limits<Rep>::max();
-        return fx::saturate<Rep>(neg, fx::U128{0, static_cast<std::uint64_t>(scaled)});
+        std::uint64_t whole = static_cast<std::uint64_t>(scaled);
+        if (scaled - static_cast<double>(whole) >= 0.5) ++whole;
+        return fx::saturate<Rep>(neg, fx::U128{0, whole});
     }
 
     Rep raw_{0};
@@ -280,7 +284,8 @@ template <class Out, class A, class B>
         using R = typename Out::rep;
         const bool neg = fx::negative(a.raw()) != fx::negative(b.raw());
         const std::uint64_t n = fx::magnitude(a.raw()), d = fx::magnitude(b.raw());
-        if (d == 0) return n == 0 ? Out{} : Out::from_raw(fx::saturate<R>(neg, fx::U128{1, 0}));
+        if (n == 0) return Out{};
+        if (d == 0) return Out::from_raw(fx::saturate<R>(neg, fx::U128{1, 0}));
         // value = (n / d) · 2^(B::kFrac - A::kFrac); raw = that · 2^Out::kFrac
         const int up = Out::kFrac + B::kFrac - A::kFrac;
         fx::U128 q;

@@ -189,12 +189,15 @@ template <class R, int F>
         return Fixed<R, F>::from_raw(static_cast<R>(static_cast<U>(x.raw()) & mask));
     }
 }
-// Rounds half away from zero, like std::lround.
+// Rounds half away from zero, like std::lround; clamped to the range of int.
 template <class R, int F>
 [[nodiscard]] constexpr int round_to_int(Fixed<R, F> x) noexcept {
     const std::uint64_t m = fx::magnitude(x.raw());
-    const std::uint64_t r = F == 0 ? m : (m >> F) + ((m >> (F - 1)) & 1u);
-    return fx::negative(x.raw()) ? -static_cast<int>(r) : static_cast<int>(r);
+    std::uint64_t r = m;
+    if constexpr (F > 0) r = (m >> F) + ((m >> (F - 1)) & 1u);
+    constexpr std::uint64_t kMax = 2147483647u;
+    if (fx::negative(x.raw())) return r > kMax ? -2147483647 - 1 : -static_cast<int>(r);
+    return r > kMax ? 2147483647 : static_cast<int>(r);
 }
 // x mod m in [0, m) for m > 0 (exact).
 template <class R, int F>
@@ -230,9 +233,10 @@ template <class R, int F>
     const std::uint64_t n = steep ? ax : ay, d = steep ? ay : ax;
     // t = n / d in Q0.32 (at most 2^32)
     std::uint64_t t = 0;
-    if (n < (std::uint64_t{1} << 32))
-        t = ((n << 32) + d / 2) / d;
-    else
+    if (n < (std::uint64_t{1} << 32)) {
+        const std::uint64_t nn = n << 32, r = nn % d;
+        t = nn / d + (r >= d - r ? 1u : 0u);  // rounded without n << 32 + d / 2 overflowing
+    } else
         t = fx::div_u128(fx::shl(fx::U128{0, n}, 32), d, true).lo;
     std::int64_t a = static_cast<std::int64_t>(fx::lerp(fx::kAtan, t));
     if (steep) a = fx::kHalfPiQ32 - a;
