@@ -606,9 +606,13 @@ private:
             ++counters_.rejected_lessons;
             return;
         }
-        b_.regression.train(b_.features.thumb, target,
-                            learn::output_from<config::Scalar, config::kSteerChannels>(
-                                regression_enc_.encode(target)));
+        // The regressions are float: a fixed learner's code is made again for them.
+        if constexpr (config::kFixedLearner)
+            b_.regression.train(b_.features.thumb, target,
+                                learn::output_from<config::Scalar, config::kSteerChannels>(
+                                    regression_enc_.encode(target)));
+        else
+            b_.regression.train(b_.features.thumb, target, u);
         // Frames the person drives by choice (not the take-overs, which are the unfamiliar
         // ones) say how familiar a taught view looks, once the learner knows something.
         if (r.predicted && r.mode == Mode::kTeach &&

@@ -54,6 +54,22 @@ Params fixed_params(double q) {
     return p;
 }
 
+// The same random sparse lessons for the fixed learner and the dense reference: inputs in a
+// small region so some columns are refreshed often, others rarely.
+void teach_both(const Rig<Q>& fx, Rig<Q>::Learner& learner, DenseQHebb& ref, int lessons,
+                unsigned seed) {
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<double> unit(0.0, 1.0), out(-1.0, 1.0);
+    for (int n = 0; n < lessons; ++n) {
+        std::array<double, kPix> x{};
+        for (double& xi : x) xi = unit(rng) * (n % 3 == 0 ? 1.0 : 0.3);
+        const auto v = fx.features(x);
+        const auto u = fx.target(out(rng));
+        ASSERT_EQ(learner.update(v, u), Result::kOk);
+        ref.update(as_pairs(v), as_pairs(u));
+    }
+}
+
 class FixedEquivalence : public ::testing::TestWithParam<double> {};
 
 // The linkage after 10,000 lessons: within 0.1 % of its largest element of the dense reference
@@ -66,16 +82,7 @@ TEST_P(FixedEquivalence, TheFixedLearnerFollowsTheDenseReference) {
     auto learner = std::make_unique<Rig<Q>::Learner>();
     ASSERT_TRUE(learner->reset(p));
     DenseQHebb ref(kK, kM, q, p.gamma);
-    std::mt19937_64 rng(42);
-    std::uniform_real_distribution<double> unit(0.0, 1.0), out(-1.0, 1.0);
-    for (int n = 0; n < 10000; ++n) {
-        std::array<double, kPix> x{};
-        for (double& xi : x) xi = unit(rng) * (n % 3 == 0 ? 1.0 : 0.3);
-        const auto v = fx.features(x);
-        const auto u = fx.target(out(rng));
-        ASSERT_EQ(learner->update(v, u), Result::kOk);
-        ref.update(as_pairs(v), as_pairs(u));
-    }
+    teach_both(fx, *learner, ref, 10000, 42u);
     EXPECT_GE(learner->renormalisations(), 5u);
     const double cmax = ref.c.cwiseAbs().maxCoeff();
     double worst = 0;
@@ -100,16 +107,7 @@ TEST_P(FixedSlowRates, TheFixedLearnerFollowsTheDenseReference) {
     auto learner = std::make_unique<Rig<Q>::Learner>();
     ASSERT_TRUE(learner->reset(p));
     DenseQHebb ref(kK, kM, 4, gamma);
-    std::mt19937_64 rng(43);
-    std::uniform_real_distribution<double> unit(0.0, 1.0), out(-1.0, 1.0);
-    for (int n = 0; n < 20000; ++n) {
-        std::array<double, kPix> x{};
-        for (double& xi : x) xi = unit(rng) * (n % 3 == 0 ? 1.0 : 0.3);
-        const auto v = fx.features(x);
-        const auto u = fx.target(out(rng));
-        ASSERT_EQ(learner->update(v, u), Result::kOk);
-        ref.update(as_pairs(v), as_pairs(u));
-    }
+    teach_both(fx, *learner, ref, 20000, 43u);
     const double cmax = ref.c.cwiseAbs().maxCoeff();
     double worst = 0, sum_ref = 0, sum_fixed = 0;
     for (int k = 0; k < kK; ++k)

@@ -115,19 +115,8 @@ inline constexpr Table kExp2 =
 // √n rounded to nearest (round up iff n - r² > r for r = floor(√n)).
 [[nodiscard]] constexpr std::uint64_t isqrt_round(U128 n) noexcept {
     if (n.hi == 0) {
-        std::uint64_t x = n.lo, res = 0;
-        std::uint64_t bit = std::uint64_t{1} << 62;
-        while (bit > x) bit >>= 2;
-        while (bit != 0) {
-            if (x >= res + bit) {
-                x -= res + bit;
-                res = (res >> 1) + bit;
-            } else {
-                res >>= 1;
-            }
-            bit >>= 2;
-        }
-        return x > res ? res + 1 : res;
+        const std::uint64_t r = isqrt_floor(n.lo);
+        return n.lo - r * r > r ? r + 1 : r;
     }
     U128 x = n, res{}, bit = shl(U128{0, 1}, 126);
     while (less(x, bit)) bit = shr(bit, 2);
