@@ -5,7 +5,8 @@ target_link_libraries(solar_plot PUBLIC opencv_core PRIVATE opencv_imgproc openc
                                                              solar::warnings)
 
 add_executable(solar solar/main.cpp solar/channels_cmd.cpp solar/sim_cmd.cpp
-                     solar/experiment_cmd.cpp solar/replay_cmd.cpp solar/fxcompare_cmd.cpp)
+                     solar/experiment_cmd.cpp solar/replay_cmd.cpp solar/fxcompare_cmd.cpp
+                     solar/log_reader.cpp)
 target_link_libraries(solar PRIVATE solar::core solar::drive solar::host_sim solar_drive_host_sim opencv_ml opencv_videoio opencv_imgproc opencv_imgcodecs solar_plot CLI11::CLI11 nlohmann_json::nlohmann_json
                                     fmt::fmt solar::warnings)
 # `solar channels` maps run-time channel counts and layouts onto core's compile-time types (21

@@ -14,6 +14,7 @@ packages=(
   crossbuild-essential-arm64 qemu-user
   qemu-system-arm cpio
   gcc-arm-none-eabi libstdc++-arm-none-eabi-newlib libnewlib-arm-none-eabi
+  valgrind
 )
 
 sudo=""

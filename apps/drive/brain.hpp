@@ -50,29 +50,15 @@ struct Brain {
         steer_scratch;
     learn::ModelScratch<config::kInputs, config::kThrottleChannels, config::LearnerScalar>
         throttle_scratch;
-    config::LearnerInput fixed_input;  // the features in fixed point (fixed builds only)
-    std::array<std::byte, kBufferBytes> buffer{};  // the model file, loaded or being saved
+    config::Thumb float_thumb = config::Thumb::Zero();  // the thumbnail in float: thumb()
+    std::array<std::byte, kBufferBytes> buffer{};       // the model file, loaded or being saved
 
     Brain() noexcept { reset(); }
 
-    // The features' input as the learners read it: itself, or (fixed point) the copy that
-    // convert_input() made after the last features.compute.
-    [[nodiscard]] const auto& learner_input() const noexcept {
-        if constexpr (config::kFixedLearner)
-            return fixed_input;
-        else
-            return features.input;
-    }
-    void convert_input() noexcept {
-        if constexpr (config::kFixedLearner) {
-            fixed_input.clear();
-            const auto& in = features.input;
-            for (int e = 0; e < in.count; ++e)
-                fixed_input.push(in.index[static_cast<std::size_t>(e)],
-                                 config::LearnerScalar(in.value[static_cast<std::size_t>(e)]));
-            fixed_input.valid = fixed_input.valid && in.valid;
-        }
-    }
+    // The features' thumbnail as the (float) regressions read it: the copy thumb_to_float()
+    // made after the last features.compute (a copy for a float learner too: 129 floats).
+    [[nodiscard]] const config::Thumb& thumb() const noexcept { return float_thumb; }
+    void thumb_to_float() noexcept { float_thumb = features.thumb.template cast<float>(); }
     // An empty model: what a car without a (usable) model file starts with.
     void reset() noexcept {
         steer.reset(config::learner_params());

@@ -10,8 +10,8 @@ namespace solar::drive::config {
 
 // The learners' scalar, a compile-time choice: float, or fixed point (q16_16 with the linkage in
 // 16 bits, core/numeric) where the build defines SOLAR_FIXED_LEARNER (solar-drive-fixed on
-// host_sim). Features, the self-assessment's histograms, the local regressions and telemetry
-// are float either way (Scalar).
+// host_sim). The features are computed in it too; the self-assessment's histograms, the local
+// regressions and telemetry are float either way (Scalar).
 #if defined(SOLAR_FIXED_LEARNER)
 using LearnerScalar = num::q16_16;
 #else
@@ -25,7 +25,10 @@ inline constexpr bool kFixedLearner = num::is_fixed_v<LearnerScalar>;
 // RGB camera; shadows do not change them). The local regressions read the 16 x 8 excess-green
 // thumbnail (ALGORITHMS.md 5; measured in solar-drive runs, see the README).
 inline constexpr int kGridW = 32, kGridH = 16, kPixelChannels = 7;
-using Features = features::RoadFeatures<kGridW, kGridH, kPixelChannels, true, true>;
+template <num::Real S>
+using FeaturesOf =
+    features::RoadFeatures<kGridW, kGridH, kPixelChannels, true, true, false, false, S>;
+using Features = FeaturesOf<LearnerScalar>;
 inline constexpr int kInputs = Features::kInputs;
 inline constexpr int kRowsBelowHorizon = 2;  // the region starts this far below the horizon
 
@@ -46,9 +49,8 @@ inline constexpr Scalar kSteerLo = -1, kSteerHi = 1, kThrottleLo = 0, kThrottleH
 
 using SteerLearner = learn::QHebb<kInputs, kSteerChannels, LearnerScalar>;
 using ThrottleLearner = learn::QHebb<kInputs, kThrottleChannels, LearnerScalar>;
-// What the learners read: the features' input itself (float), or a copy in fixed point.
-using LearnerInput = learn::SparseInput<LearnerScalar, kInputs, Features::Input::kCapacity>;
 using SteerRegression = learn::LocalRegression<kSteerChannels, Features::kRegressors, Scalar>;
+using Thumb = SteerRegression::Features;  // what the regressions read: the thumbnail, in float
 
 // qHebb: q 4 keeps the modes apart; gamma 0.002 remembers about 500 frames (17 s at 30 fps)
 // per linkage element; KL weighting lets the road's edges outvote the uniform grass. Its cube

@@ -251,7 +251,7 @@ public:
         const Authority a = refused_.empty() ? modes_.authority(in) : Authority{};
 
         const bool features_ok = frame_ && b_.features.compute(view(*frame_), s_.roi_top_row);
-        if (features_ok) b_.convert_input();
+        if (features_ok) b_.thumb_to_float();
         if (features_ok) predict(r);
         update_confidence(r, features_ok, t0);
 
@@ -279,7 +279,7 @@ public:
         if (in.command && in.command->feedback != can::Feedback::kNone && a.learner_steers &&
             features_ok && r.predicted) {
             const auto act = steer_code(r.out_steer);
-            if (b_.steer.reinforce(b_.learner_input(), act,
+            if (b_.steer.reinforce(b_.features.input, act,
                                    in.command->feedback == can::Feedback::kGood) ==
                 learn::Result::kOk)
                 ++counters_.reinforcements;
@@ -330,6 +330,7 @@ public:
     }
 
     [[nodiscard]] const std::optional<hal::Frame>& frame() const noexcept { return frame_; }
+    [[nodiscard]] const Settings& settings() const noexcept { return s_; }
     [[nodiscard]] const LoopCounters& counters() const noexcept { return counters_; }
     [[nodiscard]] const can::RxCounters& can_counters() const noexcept {
         return receiver_.counters();
@@ -344,12 +345,12 @@ public:
         return {tx_.data(), n_tx_};
     }
 
-private:
     // Luma, RGB and YUYV frames: the features' channel count is the format's bytes per pixel.
     [[nodiscard]] static features::ImageView view(const hal::Frame& f) noexcept {
         return {f.data, f.width, f.height, f.stride_bytes, hal::bytes_per_pixel(f.format)};
     }
 
+private:
     // Every frame waiting (up to kMaxCanPerStep): a disarm from any of them stands, the last
     // trusted command sets the rest. The bus does not return our own frames (hal::CanBus), so
     // a frame with our ids is another node's and counted as a fault by the receiver.
@@ -416,7 +417,7 @@ private:
         // divergence); elsewhere the learner's own power lets the most specific inputs decide
         // (config.hpp).
         if (!b_.steer.predict(
-                b_.learner_input(), u,
+                b_.features.input, u,
                 prior ? config::kPriorDivergencePower : b_.steer.params().divergence_power))
             return;
         const auto sel =
@@ -440,15 +441,15 @@ private:
                                       static_cast<float>(ml.position)};
         const channels::Dense<float, config::kSteerChannels> uf = u.template cast<float>();
         r.pred_steer_assoc = m.value;
-        const config::Scalar refined = b_.regression.refine(m, uf, b_.features.thumb, m.value);
+        const config::Scalar refined = b_.regression.refine(m, uf, b_.thumb(), m.value);
         if (!std::isfinite(refined)) return;  // a broken estimate is nothing to steer by: stop
         r.pred_steer = std::clamp(refined, config::kSteerLo, config::kSteerHi);
         r.evidence = m.evidence;
         r.coherence = m.coherence;
-        r.match = static_cast<float>(b_.steer.match(b_.learner_input(), steer_code(r.pred_steer)));
+        r.match = static_cast<float>(b_.steer.match(b_.features.input, steer_code(r.pred_steer)));
 
         channels::Dense<L, config::kThrottleChannels> ut;
-        if (b_.throttle.predict(b_.learner_input(), ut)) {
+        if (b_.throttle.predict(b_.features.input, ut)) {
             const auto ts = learn::select_mode<1>(throttle_enc_.layout(), ut);
             if (ts.ok())
                 r.pred_throttle = std::clamp(static_cast<float>(ts.mode().value), 0.f, 1.f);
@@ -600,19 +601,19 @@ private:
         const auto ut = learn::output_from<config::LearnerScalar, config::kThrottleChannels>(
             throttle_enc_.encode(config::LearnerScalar(
                 static_cast<float>(std::clamp(in.stick_throttle, 0.0, 1.0)))));
-        const bool ok = b_.steer.update(b_.learner_input(), u) == learn::Result::kOk &&
-                        b_.throttle.update(b_.learner_input(), ut) == learn::Result::kOk;
+        const bool ok = b_.steer.update(b_.features.input, u) == learn::Result::kOk &&
+                        b_.throttle.update(b_.features.input, ut) == learn::Result::kOk;
         if (!ok) {
             ++counters_.rejected_lessons;
             return;
         }
         // The regressions are float: a fixed learner's code is made again for them.
         if constexpr (config::kFixedLearner)
-            b_.regression.train(b_.features.thumb, target,
+            b_.regression.train(b_.thumb(), target,
                                 learn::output_from<config::Scalar, config::kSteerChannels>(
                                     regression_enc_.encode(target)));
         else
-            b_.regression.train(b_.features.thumb, target, u);
+            b_.regression.train(b_.thumb(), target, u);
         // Frames the person drives by choice (not the take-overs, which are the unfamiliar
         // ones) say how familiar a taught view looks, once the learner knows something.
         if (r.predicted && r.mode == Mode::kTeach &&
@@ -627,10 +628,9 @@ private:
     // just executed (what the servo got), as CAN feedback reinforces.
     void self_reinforce(StepRecord& r) noexcept {
         const auto act = steer_code(r.out_steer);
-        const auto as =
-            b_.steer.assess(b_.learner_input(), act, config::LearnerScalar(r.coherence));
+        const auto as = b_.steer.assess(b_.features.input, act, config::LearnerScalar(r.coherence));
         if (!as.may_self_reinforce) return;
-        if (b_.steer.strengthen(b_.learner_input(), act, s_.self_reinforce_rate) !=
+        if (b_.steer.strengthen(b_.features.input, act, s_.self_reinforce_rate) !=
             learn::Result::kOk)
             return;
         ++counters_.self_reinforcements;

@@ -24,7 +24,7 @@ solar_add_gtest(NAME test_learn_alloc
 target_compile_definitions(test_learn_alloc PRIVATE EIGEN_RUNTIME_NO_MALLOC)
 
 solar_add_gtest(NAME test_features
-  SOURCES features/test_road_features.cpp
+  SOURCES features/test_road_features.cpp features/test_road_features_fixed.cpp
   LIBS solar::features
   LABELS unit)
 if(SOLAR_BUILD_TOOLS)

@@ -38,6 +38,17 @@ TEST(ClosedLoop, OnTheLoopTheFixedLearnerDecodesAsFloatDoesInAQuarterOfTheMemory
     EXPECT_GE(j["autonomy_float_pct"].get<double>(), 99.0);
     ASSERT_TRUE(j["autonomy_fixed_pct"].is_number()) << "solar-drive-fixed did not run";
     EXPECT_GE(j["autonomy_fixed_pct"].get<double>(), j["autonomy_float_pct"].get<double>() - 1);
+    // The features in fixed point are the float ones within their tested bound.
+    EXPECT_LE(j["feature_code_diff_max"].get<double>(), 3e-4);
+    EXPECT_EQ(j["features_failed"].get<int>(), 0);
+    // Instructions per call under callgrind on 16 of the lessons' frames (valgrind is one of
+    // the test command's packages): all six figures, each a real count.
+    const auto& in = j["instructions"];
+    ASSERT_FALSE(in.contains("error")) << in.dump();
+    EXPECT_EQ(in["frames"].get<int>(), 16);
+    for (const char* k : {"features_float", "features_fixed", "predict_float", "predict_fixed",
+                          "update_float", "update_fixed"})
+        EXPECT_GT(in[k].get<double>(), 1e5) << k;
 }
 
 TEST(ExperimentIk, QHebbSolvesTheArmAndThePriorPicksElbowUp) {

@@ -1,8 +1,10 @@
-// `solar fxcompare --scenario F`: the float and the fixed-point steering learner side by side on
-// the same inputs. The car drives a host_sim scenario with its float learner; on every step two
-// shadow learners of the drive configuration, one float and one q16_16, take the same lessons
-// and predict the same view, and their decoded steering, strongest mode and votes are compared.
-// Then the firmware built with the fixed learner (solar-drive-fixed) drives the same scenario.
+// `solar fxcompare --scenario F | --log LOG`: the float and the fixed-point steering learner side
+// by side on the same inputs. With a scenario the car drives host_sim with its float learner;
+// with a log its recorded frames are replayed. On every new view two shadow learners of the drive
+// configuration, one float and one q16_16 (features and learner alike), take the same lessons and
+// predict the same view, and their decoded steering, strongest mode and votes are compared. With
+// a scenario the firmware built with the fixed learner (solar-drive-fixed) then drives it too.
+// Instructions per call come from callgrind on a few of the same frames.
 #include "fxcompare_cmd.hpp"
 
 #include <fmt/format.h>
@@ -14,6 +16,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -21,33 +24,50 @@
 #include <nlohmann/json.hpp>
 #include <numeric>
 #include <optional>
+#include <regex>
+#include <sstream>
 #include <string>
 #include <vector>
 
 #include "channels_cmd.hpp"
 #include "drive/host_sim/session.hpp"
+#include "log_reader.hpp"
 
 namespace solar::cli {
 namespace {
 
 namespace cfg = solar::drive::config;
 using Fixed = num::q16_16;
+using FloatFeatures = cfg::FeaturesOf<float>;
+using FixedFeatures = cfg::FeaturesOf<Fixed>;
 using FloatLearner = learn::QHebb<cfg::kInputs, cfg::kSteerChannels, float>;
 using FixedLearner = learn::QHebb<cfg::kInputs, cfg::kSteerChannels, Fixed>;
-using FixedInput = learn::SparseInput<Fixed, cfg::kInputs, cfg::Features::Input::kCapacity>;
 
 // Static storage, as on the car.
 drive::Brain g_brain;
+FloatFeatures g_float_features;
+FixedFeatures g_fixed_features;
 FloatLearner g_float;
 FixedLearner g_fixed;
-FixedInput g_fixed_input;
+
+using FloatLayout = channels::LinearLayout<float, cfg::kSteerChannels>;
+using FixedLayout = channels::LinearLayout<Fixed, cfg::kSteerChannels>;
+const channels::Encoder<channels::Cos2Basis, FloatLayout> kFloatEnc{
+    FloatLayout{cfg::kSteerLo, cfg::kSteerHi}};
+const channels::Encoder<channels::Cos2Basis, FixedLayout> kFixedEnc{
+    FixedLayout{Fixed{cfg::kSteerLo}, Fixed{cfg::kSteerHi}}};
+
+// A lesson's steering code, as the learners take it.
+using FloatCode = decltype(learn::output_from<float, cfg::kSteerChannels>(kFloatEnc.encode(0.f)));
+using FixedCode =
+    decltype(learn::output_from<Fixed, cfg::kSteerChannels>(kFixedEnc.encode(Fixed{0})));
 
 // The drive's steering parameters; fixed point folds the lazy scale back below 1/128 instead of
 // 1e-12 (fits_fixed: q16_16 must hold 1/s).
-learn::Params fixed_params() {
-    learn::Params p = cfg::learner_params();
-    p.renormalise_below = 1.0 / 128;
-    return p;
+bool reset_learners() {
+    learn::Params fixed = cfg::learner_params();
+    fixed.renormalise_below = FixedLearner::default_params().renormalise_below;
+    return g_float.reset(cfg::learner_params()) && g_fixed.reset(fixed);
 }
 
 std::string cpu_name() {
@@ -65,55 +85,103 @@ double percentile(std::vector<double> v, double p) {
     return v[std::min(v.size() - 1, i == 0 ? 0 : i - 1)];
 }
 
+double now_ns() {
+    return static_cast<double>(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                   std::chrono::steady_clock::now().time_since_epoch())
+                                   .count());
+}
+
+// A lesson's frame kept for the instruction counts.
+struct KeptFrame {
+    int width = 0, height = 0, channels = 0, roi_top_row = 0;
+    float target = 0;
+    std::vector<std::uint8_t> pixels;  // tightly packed rows
+    [[nodiscard]] features::ImageView view() const {
+        return {pixels.data(), width, height, width * channels, channels};
+    }
+};
+
 struct Compare {
-    channels::Encoder<channels::Cos2Basis, cfg::SteerLayout> float_enc{
-        cfg::SteerLayout{cfg::kSteerLo, cfg::kSteerHi}};
-    using FixedLayout = channels::LinearLayout<Fixed, cfg::kSteerChannels>;
-    channels::Encoder<channels::Cos2Basis, FixedLayout> fixed_enc{FixedLayout{
-        Fixed{static_cast<double>(cfg::kSteerLo)}, Fixed{static_cast<double>(cfg::kSteerHi)}}};
     double spacing = static_cast<double>(cfg::kSteerHi - cfg::kSteerLo) / (cfg::kSteerChannels - 2);
     std::vector<double> diff_spacings;
-    std::size_t compared = 0, agree = 0, lessons = 0, only_float = 0, only_fixed = 0;
-    double corr_sum = 0;
-    double ns_update_float = 0, ns_update_fixed = 0, ns_predict_float = 0, ns_predict_fixed = 0;
+    std::size_t views = 0, compared = 0, agree = 0, lessons = 0, only_float = 0, only_fixed = 0;
+    std::size_t features_failed = 0;
+    double corr_sum = 0, code_diff_max = 0;
+    double ns_features_float = 0, ns_features_fixed = 0, ns_update_float = 0, ns_update_fixed = 0,
+           ns_predict_float = 0, ns_predict_fixed = 0;
+    std::size_t keep = 0;  // lesson frames to keep for callgrind
+    std::vector<KeptFrame> kept;
 
-    static double now_ns() {
-        return static_cast<double>(std::chrono::duration_cast<std::chrono::nanoseconds>(
-                                       std::chrono::steady_clock::now().time_since_epoch())
-                                       .count());
-    }
-
-    void observe(const cfg::Features::Input& in, bool lesson, float stick_steer) {
-        g_fixed_input.clear();
-        for (int e = 0; e < in.count; ++e)
-            g_fixed_input.push(in.index[static_cast<std::size_t>(e)],
-                               Fixed{static_cast<double>(in.value[static_cast<std::size_t>(e)])});
-        g_fixed_input.valid = g_fixed_input.valid && in.valid;
-        if (lesson) {
-            const float target = std::clamp(stick_steer, -1.f, 1.f);
-            const auto uf =
-                learn::output_from<float, cfg::kSteerChannels>(float_enc.encode(target));
-            const auto uq = learn::output_from<Fixed, cfg::kSteerChannels>(
-                fixed_enc.encode(Fixed{static_cast<double>(target)}));
-            double t = now_ns();
-            g_float.update(in, uf);
-            ns_update_float += now_ns() - t;
-            t = now_ns();
-            g_fixed.update(g_fixed_input, uq);
-            ns_update_fixed += now_ns() - t;
-            ++lessons;
+    void observe(const features::ImageView& img, int roi_top_row, bool lesson, float stick_steer) {
+        double t = now_ns();
+        const bool okf = g_float_features.compute(img, roi_top_row);
+        ns_features_float += now_ns() - t;
+        t = now_ns();
+        const bool okq = g_fixed_features.compute(img, roi_top_row);
+        ns_features_fixed += now_ns() - t;
+        if (!okf || !okq) {
+            ++features_failed;
+            return;
+        }
+        ++views;
+        code_diff_max = std::max(code_diff_max, code_difference());
+        const float target = std::clamp(stick_steer, -1.f, 1.f);
+        if (lesson && kept.size() < keep) {
+            KeptFrame k{img.width, img.height, img.channels, roi_top_row, target, {}};
+            for (int y = 0; y < img.height; ++y) {
+                const std::uint8_t* row =
+                    img.data + static_cast<std::ptrdiff_t>(y) * img.stride_bytes;
+                k.pixels.insert(k.pixels.end(), row, row + img.width * img.channels);
+            }
+            kept.push_back(std::move(k));
         }
         FloatLearner::Output pf;
         FixedLearner::Output pq;
-        double t = now_ns();
-        const bool okf = g_float.predict(in, pf);
+        t = now_ns();
+        const bool pred_f = g_float.predict(g_float_features.input, pf);
         ns_predict_float += now_ns() - t;
         t = now_ns();
-        const bool okq = g_fixed.predict(g_fixed_input, pq);
+        const bool pred_q = g_fixed.predict(g_fixed_features.input, pq);
         ns_predict_fixed += now_ns() - t;
-        if (!okf || !okq) return;
-        const auto mf = channels::decode_local<cfg::kModes>(float_enc.layout(), pf);
-        const auto mq = channels::decode_local<cfg::kModes>(fixed_enc.layout(), pq);
+        if (pred_f && pred_q) compare(pf, pq);
+        if (lesson) {
+            const auto uf =
+                learn::output_from<float, cfg::kSteerChannels>(kFloatEnc.encode(target));
+            const auto uq =
+                learn::output_from<Fixed, cfg::kSteerChannels>(kFixedEnc.encode(Fixed{target}));
+            t = now_ns();
+            g_float.update(g_float_features.input, uf);
+            ns_update_float += now_ns() - t;
+            t = now_ns();
+            g_fixed.update(g_fixed_features.input, uq);
+            ns_update_fixed += now_ns() - t;
+            ++lessons;
+        }
+    }
+
+private:
+    // The largest difference of one channel weight between the two feature codes.
+    static double code_difference() {
+        std::vector<double> a(cfg::kInputs, 0.0);
+        const auto& f = g_float_features.input;
+        const auto& q = g_fixed_features.input;
+        for (int e = 0; e < f.count; ++e)
+            a[static_cast<std::size_t>(f.index[static_cast<std::size_t>(e)])] =
+                static_cast<double>(f.value[static_cast<std::size_t>(e)]);
+        double m = 0;
+        for (int e = 0; e < q.count; ++e) {
+            const auto i = static_cast<std::size_t>(q.index[static_cast<std::size_t>(e)]);
+            m = std::max(
+                m, std::abs(a[i] - static_cast<double>(q.value[static_cast<std::size_t>(e)])));
+            a[i] = 0;  // seen
+        }
+        for (const double v : a) m = std::max(m, std::abs(v));  // in the float code only
+        return m;
+    }
+
+    void compare(const FloatLearner::Output& pf, const FixedLearner::Output& pq) {
+        const auto mf = channels::decode_local<cfg::kModes>(kFloatEnc.layout(), pf);
+        const auto mq = channels::decode_local<cfg::kModes>(kFixedEnc.layout(), pq);
         if (mf.empty() || mq.empty()) {
             only_float += mf.empty() ? 0u : 1u;
             only_fixed += mq.empty() ? 0u : 1u;
@@ -138,26 +206,172 @@ struct Compare {
     }
 };
 
-// The fixed learner driving: the same firmware built with it (solar-drive-fixed, next to this
-// program) on the same scenario and seed; its scenario's report, or nothing if it did not run.
+// ---- Instruction counts: this program's hidden `fxcompare-kernel` under callgrind ----------
+
+// Each measured call in a function of its own that the optimiser may not inline, clone or fold
+// into its caller, so that callgrind's inclusive count per function is the call's cost.
+extern "C" {
+[[gnu::noipa]] void solar_fx_features_float(const features::ImageView* v, int roi) {
+    g_float_features.compute(*v, roi);
+}
+[[gnu::noipa]] void solar_fx_features_fixed(const features::ImageView* v, int roi) {
+    g_fixed_features.compute(*v, roi);
+}
+[[gnu::noipa]] void solar_fx_predict_float(FloatLearner::Output* u) {
+    g_float.predict(g_float_features.input, *u);
+}
+[[gnu::noipa]] void solar_fx_predict_fixed(FixedLearner::Output* u) {
+    g_fixed.predict(g_fixed_features.input, *u);
+}
+[[gnu::noipa]] void solar_fx_update_float(const FloatCode* u) {
+    g_float.update(g_float_features.input, *u);
+}
+[[gnu::noipa]] void solar_fx_update_fixed(const FixedCode* u) {
+    g_fixed.update(g_fixed_features.input, *u);
+}
+}
+
+constexpr std::array<char, 4> kKernelMagic{'S', 'F', 'X', 'K'};
+
+bool write_kernel_frames(const std::string& path, const std::vector<KeptFrame>& frames) {
+    std::ofstream f(path, std::ios::binary);
+    const auto put = [&](const auto& v) { f.write(reinterpret_cast<const char*>(&v), sizeof v); };
+    f.write(kKernelMagic.data(), kKernelMagic.size());
+    put(static_cast<std::uint32_t>(frames.size()));
+    for (const KeptFrame& k : frames) {
+        put(k.width), put(k.height), put(k.channels), put(k.roi_top_row), put(k.target);
+        f.write(reinterpret_cast<const char*>(k.pixels.data()),
+                static_cast<std::streamsize>(k.pixels.size()));
+    }
+    return static_cast<bool>(f);
+}
+
+std::optional<std::vector<KeptFrame>> read_kernel_frames(const std::string& path) {
+    std::ifstream f(path, std::ios::binary);
+    std::array<char, 4> magic{};
+    std::uint32_t n = 0;
+    const auto get = [&](auto& v) { f.read(reinterpret_cast<char*>(&v), sizeof v); };
+    f.read(magic.data(), magic.size());
+    get(n);
+    if (!f || magic != kKernelMagic || n > 10000) return std::nullopt;
+    std::vector<KeptFrame> frames(n);
+    for (KeptFrame& k : frames) {
+        get(k.width), get(k.height), get(k.channels), get(k.roi_top_row), get(k.target);
+        if (!f || k.width <= 0 || k.height <= 0 || k.width > 8192 || k.height > 8192 ||
+            k.channels < 1 || k.channels > 3)
+            return std::nullopt;
+        k.pixels.resize(static_cast<std::size_t>(k.width) * static_cast<std::size_t>(k.height) *
+                        static_cast<std::size_t>(k.channels));
+        f.read(reinterpret_cast<char*>(k.pixels.data()),
+               static_cast<std::streamsize>(k.pixels.size()));
+        if (!f) return std::nullopt;
+    }
+    return frames;
+}
+
+// Per frame, as the car does it: features, predict, then learn (each in float and fixed).
+int run_kernel(const std::string& path) {
+    const auto frames = read_kernel_frames(path);
+    if (!frames || frames->empty()) {
+        std::cerr << "solar fxcompare-kernel: " << path << " holds no frames\n";
+        return 2;
+    }
+    if (!reset_learners()) return 2;
+    for (const KeptFrame& k : *frames) {
+        const features::ImageView v = k.view();
+        FloatLearner::Output pf;
+        FixedLearner::Output pq;
+        solar_fx_features_float(&v, k.roi_top_row);
+        solar_fx_features_fixed(&v, k.roi_top_row);
+        solar_fx_predict_float(&pf);
+        solar_fx_predict_fixed(&pq);
+        const auto uf = learn::output_from<float, cfg::kSteerChannels>(kFloatEnc.encode(k.target));
+        const auto uq =
+            learn::output_from<Fixed, cfg::kSteerChannels>(kFixedEnc.encode(Fixed{k.target}));
+        solar_fx_update_float(&uf);
+        solar_fx_update_fixed(&uq);
+    }
+    return 0;
+}
+
+std::string run_capture(const std::string& cmd, int& rc) {
+    FILE* p = popen(cmd.c_str(), "r");
+    std::string text;
+    if (!p) {
+        rc = -1;
+        return text;
+    }
+    std::array<char, 4096> buf{};
+    std::size_t n = 0;
+    while ((n = std::fread(buf.data(), 1, buf.size(), p)) > 0) text.append(buf.data(), n);
+    rc = pclose(p);
+    return text;
+}
+
+std::filesystem::path self_dir() {
+    std::error_code ec;
+    return std::filesystem::read_symlink("/proc/self/exe", ec).parent_path();
+}
+
+// Instructions per call (x86-64 or whatever this machine is, as callgrind counts them) of the
+// six measured functions over `frames`; a JSON null per figure and the reason when it cannot run.
+nlohmann::json count_instructions(const std::vector<KeptFrame>& frames, const std::string& dir) {
+    nlohmann::json j = {{"frames", frames.size()}};
+    const auto fail = [&](const std::string& why) {
+        j["error"] = why;
+        return j;
+    };
+    if (frames.empty()) return fail("no lesson frames to count on");
+    int rc = 0;
+    run_capture("valgrind --version >/dev/null 2>&1", rc);
+    if (rc != 0) return fail("valgrind is not installed (apt-get install valgrind)");
+    std::error_code ec;
+    std::filesystem::create_directories(dir, ec);
+    const std::string frames_path = dir + "/frames.bin", out_path = dir + "/callgrind.out";
+    if (ec || !write_kernel_frames(frames_path, frames)) return fail("cannot write " + frames_path);
+    const std::string exe = (self_dir() / "solar").string();
+    run_capture(fmt::format("valgrind --tool=callgrind --callgrind-out-file='{}' '{}' "
+                            "fxcompare-kernel '{}' >/dev/null 2>'{}/valgrind.log'",
+                            out_path, exe, frames_path, dir),
+                rc);
+    if (!WIFEXITED(rc) || WEXITSTATUS(rc) != 0)
+        return fail("callgrind failed (see " + dir + "/valgrind.log)");
+    const std::string annotated = run_capture(
+        fmt::format("callgrind_annotate --inclusive=yes --auto=no '{}' 2>&1", out_path), rc);
+    // Lines as "  12,345,678 (12.34%)  file:solar_fx_update_fixed [binary]" (a clone of the
+    // function would add a suffix such as .constprop.0).
+    const std::regex line(
+        R"(^\s*([\d,]+)\s+\([^)]*\)\s+(?!=>).*:solar_fx_([a-z]+_[a-z]+)(\.\w+)*\s)");
+    std::istringstream in(annotated);
+    std::string l;
+    while (std::getline(in, l)) {
+        std::smatch m;
+        if (!std::regex_search(l, m, line)) continue;
+        std::string digits = m[1];
+        digits.erase(std::remove(digits.begin(), digits.end(), ','), digits.end());
+        j[m[2].str()] = std::stod(digits) / static_cast<double>(frames.size());
+    }
+    for (const char* k : {"features_float", "features_fixed", "predict_float", "predict_fixed",
+                          "update_float", "update_fixed"})
+        if (!j.contains(k)) return fail(std::string("callgrind_annotate shows no solar_fx_") + k);
+    return j;
+}
+
+// ---- The fixed learner driving -------------------------------------------------------------
+
+// The same firmware built with the fixed learner (solar-drive-fixed, next to this program) on
+// the same scenario and seed; its scenario's report, or nothing if it did not run.
 std::optional<nlohmann::json> run_fixed_drive(const std::string& scenario, const std::string& out,
                                               std::optional<unsigned> seed, int laps,
                                               double teach_s) {
-    std::error_code ec;
-    const auto exe =
-        std::filesystem::read_symlink("/proc/self/exe", ec).parent_path() / "solar-drive-fixed";
-    if (ec || !std::filesystem::exists(exe)) return std::nullopt;
+    const auto exe = self_dir() / "solar-drive-fixed";
+    if (!std::filesystem::exists(exe)) return std::nullopt;
     std::string cmd = fmt::format("'{}' --scenario '{}' --out '{}' --laps {} --teach-s {} --json",
                                   exe.string(), scenario, out, laps, teach_s);
     if (seed) cmd += fmt::format(" --seed {}", *seed);
     cmd += " 2>/dev/null";
-    FILE* p = popen(cmd.c_str(), "r");
-    if (!p) return std::nullopt;
-    std::string text;
-    std::array<char, 4096> buf{};
-    std::size_t n = 0;
-    while ((n = std::fread(buf.data(), 1, buf.size(), p)) > 0) text.append(buf.data(), n);
-    const int rc = pclose(p);
+    int rc = 0;
+    const std::string text = run_capture(cmd, rc);
     // 0: every threshold met, 3: a threshold missed (the report is still whole).
     if (!WIFEXITED(rc) || (WEXITSTATUS(rc) != 0 && WEXITSTATUS(rc) != 3)) return std::nullopt;
     const auto j = nlohmann::json::parse(text, nullptr, false);
@@ -165,51 +379,33 @@ std::optional<nlohmann::json> run_fixed_drive(const std::string& scenario, const
     return j["scenarios"].begin().value();
 }
 
-int run_fxcompare(const std::string& scenario, const std::string& out, std::optional<unsigned> seed,
-                  int laps, double teach_s, bool json_out) {
-    if (!g_float.reset(cfg::learner_params()) || !g_fixed.reset(fixed_params())) {
-        std::cerr << "solar fxcompare: the drive's parameters do not fit a learner\n";
-        return 2;
-    }
-    std::error_code ec;
-    std::filesystem::create_directories(out, ec);
-    if (ec) {
-        std::cerr << "solar fxcompare: cannot create " << out << ": " << ec.message() << "\n";
-        return 2;
-    }
-    auto cmp = std::make_unique<Compare>();
-    drive::host_sim::SessionOptions o;
-    o.scenario = scenario;
-    o.laps = laps;
-    o.teach_s = teach_s;
-    o.storage_dir = out + "/storage";
-    o.trace = false;
-    if (seed) o.seed = *seed;
-    std::size_t steps = 0;
-    const auto hook = [&](drive::host_sim::Devices&, drive::host_sim::Loop&,
-                          const drive::StepRecord& r) {
-        ++steps;
-        if (!json_out && steps % 300 == 0)
-            std::cerr << fmt::format("\r  step {}", steps) << std::flush;
-        if (!r.have_frame || !(r.predicted || r.lesson)) return;  // no new view this step
-        cmp->observe(g_brain.features.input, r.lesson, r.stick_steer);
-    };
-    const drive::host_sim::SessionResult res = drive::host_sim::run_session(o, g_brain, hook);
-    if (!json_out) std::cerr << "\n";
-    if (!res.error.empty()) {
-        std::cerr << "solar fxcompare: " << res.error << "\n";
-        return 2;
-    }
-    const Compare& c = *cmp;
-    if (!json_out) std::cerr << "  the fixed learner driving (solar-drive-fixed) ...\n";
-    const auto fixed = run_fixed_drive(scenario, out + "/fixed_drive", seed, laps, teach_s);
+// ---- The report ----------------------------------------------------------------------------
+
+struct Source {
+    std::string name;  // the scenario or the log
+    bool closed_loop = false;
+    std::optional<drive::host_sim::SessionResult> float_drive;  // the float car (scenario)
+    std::optional<nlohmann::json> fixed_drive;  // solar-drive-fixed's report (scenario)
+};
+
+nlohmann::json number_or_null(const nlohmann::json& j, const char* key) {
+    return j.contains(key) && j[key].is_number() ? j[key] : nlohmann::json(nullptr);
+}
+
+int report(const Compare& c, const Source& src, const nlohmann::json& instr, const std::string& out,
+           bool json_out) {
+    const double n_views = std::max<double>(1, static_cast<double>(c.views));
     const double n_lessons = std::max<double>(1, static_cast<double>(c.lessons));
-    const double n_pred = static_cast<double>(c.compared + c.only_float + c.only_fixed);
+    const auto& fd = src.fixed_drive;
+    const nlohmann::json null(nullptr);
     nlohmann::json j = {
-        {"scenario", scenario},
+        {src.closed_loop ? "scenario" : "log", src.name},
         {"machine", cpu_name()},
+        {"views", c.views},
         {"frames_compared", c.compared},
         {"lessons", c.lessons},
+        {"features_failed", c.features_failed},
+        {"feature_code_diff_max", c.code_diff_max},
         {"mode_agreement",
          c.compared ? static_cast<double>(c.agree) / static_cast<double>(c.compared) : 0.0},
         {"steer_diff_mean_spacings",
@@ -221,64 +417,163 @@ int run_fxcompare(const std::string& scenario, const std::string& out, std::opti
         {"evidence_correlation", c.compared ? c.corr_sum / static_cast<double>(c.compared) : 0.0},
         {"frames_only_float_decoded", c.only_float},
         {"frames_only_fixed_decoded", c.only_fixed},
-        {"autonomy_float_pct", res.autonomy_pct},
-        {"autonomy_fixed_pct", fixed ? (*fixed)["autonomy_pct"] : nlohmann::json(nullptr)},
-        {"offset_float_m", res.mean_abs_offset_m},
-        {"offset_fixed_m", fixed ? (*fixed)["mean_abs_offset_m"] : nlohmann::json(nullptr)},
-        {"interventions_float", res.interventions},
-        {"interventions_fixed", fixed ? (*fixed)["interventions"] : nlohmann::json(nullptr)},
+        {"autonomy_float_pct",
+         src.float_drive ? nlohmann::json(src.float_drive->autonomy_pct) : null},
+        {"autonomy_fixed_pct", fd ? number_or_null(*fd, "autonomy_pct") : null},
+        {"offset_float_m",
+         src.float_drive ? nlohmann::json(src.float_drive->mean_abs_offset_m) : null},
+        {"offset_fixed_m", fd ? number_or_null(*fd, "mean_abs_offset_m") : null},
+        {"interventions_float",
+         src.float_drive ? nlohmann::json(src.float_drive->interventions) : null},
+        {"interventions_fixed", fd ? number_or_null(*fd, "interventions") : null},
         {"linkage_bytes_float", FloatLearner::kLinkageBytes},
         {"linkage_bytes_fixed", FixedLearner::kLinkageBytes},
+        {"features_us_float", c.ns_features_float / n_views / 1e3},
+        {"features_us_fixed", c.ns_features_fixed / n_views / 1e3},
         {"update_us_float", c.ns_update_float / n_lessons / 1e3},
         {"update_us_fixed", c.ns_update_fixed / n_lessons / 1e3},
-        {"predict_us_float", n_pred > 0 ? c.ns_predict_float / n_pred / 1e3 : 0.0},
-        {"predict_us_fixed", n_pred > 0 ? c.ns_predict_fixed / n_pred / 1e3 : 0.0},
+        {"predict_us_float", c.ns_predict_float / n_views / 1e3},
+        {"predict_us_fixed", c.ns_predict_fixed / n_views / 1e3},
+        {"instructions", instr},
     };
     std::ofstream(out + "/report.json") << j.dump(2) << "\n";
+
+    const auto instr_cell = [&](const char* k) {
+        return instr.contains(k) ? fmt::format("{:.0f}", instr[k].get<double>()) : std::string("—");
+    };
+    std::string driving;
+    if (!src.closed_loop) {
+        driving = "| driving | a log: no closed loop | |\n";
+    } else {
+        const auto& r = *src.float_drive;
+        driving = fmt::format(
+            "| driving: autonomy (%), interventions, mean offset (m) | {:.1f}, {}, {:.3f} | {} |\n",
+            r.autonomy_pct, r.interventions, r.mean_abs_offset_m,
+            fd ? fmt::format("{:.1f}, {}, {:.3f}", (*fd)["autonomy_pct"].get<double>(),
+                             (*fd)["interventions"].get<int>(),
+                             (*fd)["mean_abs_offset_m"].get<double>())
+               : std::string("solar-drive-fixed did not run"));
+    }
     const std::string md = fmt::format(
-        "# Fixed point against float: {}\n\nThe car drove with its float learner; two shadow "
-        "learners of the drive configuration (float, q16_16 with uq2_14 linkage) took the same "
-        "{} lessons and predicted the same {} views. Machine: {}.\n\n"
+        "# Fixed point against float: {}\n\n{} Two shadow learners of the drive configuration "
+        "(float; q16_16 features and learner with uq2_14 linkage) took the same {} lessons and "
+        "predicted the same {} views. Machine: {}.\n\n"
         "| figure | float | fixed |\n|---|---|---|\n"
         "| strongest mode agrees with float's | | {:.4f} |\n"
         "| decoded steering difference, mean / p99 / max (channel spacings) | | {:.4f} / {:.4f} "
         "/ {:.4f} |\n"
         "| correlation of the votes | | {:.5f} |\n"
+        "| largest difference of a feature channel weight | | {:.2e} |\n"
         "| linkage (bytes) | {} | {} |\n"
-        "| update (µs, this machine, same run) | {:.1f} | {:.1f} |\n"
-        "| predict (µs) | {:.1f} | {:.1f} |\n"
-        "| driving: autonomy (%), interventions, mean offset (m) | {:.1f}, {}, {:.3f} | {} |\n",
-        scenario, c.lessons, c.compared, cpu_name(), j["mode_agreement"].get<double>(),
+        "| features, update, predict (µs, this machine, same run) | {:.1f}, {:.1f}, {:.1f} | "
+        "{:.1f}, {:.1f}, {:.1f} |\n"
+        "| features, update, predict (instructions per call, callgrind, {} frames) | {}, {}, {} | "
+        "{}, {}, {} |\n"
+        "{}{}",
+        src.name,
+        src.closed_loop ? "The car drove the scenario with its float learner."
+                        : "The log's frames were replayed.",
+        c.lessons, c.compared, cpu_name(), j["mode_agreement"].get<double>(),
         j["steer_diff_mean_spacings"].get<double>(), j["steer_diff_p99_spacings"].get<double>(),
         j["steer_diff_max_spacings"].get<double>(), j["evidence_correlation"].get<double>(),
-        FloatLearner::kLinkageBytes, FixedLearner::kLinkageBytes,
-        j["update_us_float"].get<double>(), j["update_us_fixed"].get<double>(),
-        j["predict_us_float"].get<double>(), j["predict_us_fixed"].get<double>(), res.autonomy_pct,
-        res.interventions, res.mean_abs_offset_m,
-        fixed ? fmt::format("{:.1f}, {}, {:.3f}", (*fixed)["autonomy_pct"].get<double>(),
-                            (*fixed)["interventions"].get<int>(),
-                            (*fixed)["mean_abs_offset_m"].get<double>())
-              : std::string("solar-drive-fixed did not run"));
+        c.code_diff_max, FloatLearner::kLinkageBytes, FixedLearner::kLinkageBytes,
+        j["features_us_float"].get<double>(), j["update_us_float"].get<double>(),
+        j["predict_us_float"].get<double>(), j["features_us_fixed"].get<double>(),
+        j["update_us_fixed"].get<double>(), j["predict_us_fixed"].get<double>(),
+        instr.value("frames", 0), instr_cell("features_float"), instr_cell("update_float"),
+        instr_cell("predict_float"), instr_cell("features_fixed"), instr_cell("update_fixed"),
+        instr_cell("predict_fixed"), driving,
+        instr.contains("error")
+            ? "\nInstruction counts: " + instr["error"].get<std::string>() + "\n"
+            : std::string());
     std::ofstream(out + "/report.md") << md;
     std::cout << (json_out ? j.dump() + "\n" : md);
     return 0;
 }
 
+struct Opts {
+    std::string scenario = "loop", log, out = "out/fxcompare", kernel;
+    std::optional<unsigned> seed;
+    int laps = 10, callgrind_frames = 16;
+    double teach_s = 60;
+    bool json = false;
+};
+
+int run_fxcompare(const Opts& o) {
+    if (!reset_learners()) {
+        std::cerr << "solar fxcompare: the drive's parameters do not fit a learner\n";
+        return 2;
+    }
+    std::error_code ec;
+    std::filesystem::create_directories(o.out, ec);
+    if (ec) {
+        std::cerr << "solar fxcompare: cannot create " << o.out << ": " << ec.message() << "\n";
+        return 2;
+    }
+    auto cmp = std::make_unique<Compare>();
+    cmp->keep = static_cast<std::size_t>(o.callgrind_frames);
+    Source src;
+    if (!o.log.empty()) {
+        DriveLogInfo info;
+        std::string error;
+        const auto step = [&](const features::ImageView* frame, const drive::log::StepEntry& s) {
+            if (frame) cmp->observe(*frame, info.roi_top_row, (s.flags & 1) != 0, s.stick_steer);
+        };
+        if (!walk_drive_log(o.log, !o.json, step, info, error)) {
+            std::cerr << "solar fxcompare: " << error << "\n";
+            return 2;
+        }
+        src.name = info.stem;
+    } else {
+        drive::host_sim::SessionOptions so;
+        so.scenario = o.scenario;
+        so.laps = o.laps;
+        so.teach_s = o.teach_s;
+        so.storage_dir = o.out + "/storage";
+        so.trace = false;
+        if (o.seed) so.seed = *o.seed;
+        std::size_t steps = 0;
+        const auto hook = [&](drive::host_sim::Devices&, drive::host_sim::Loop& loop,
+                              const drive::StepRecord& r) {
+            ++steps;
+            if (!o.json && steps % 300 == 0)
+                std::cerr << fmt::format("\r  step {}", steps) << std::flush;
+            if (!r.have_frame || !(r.predicted || r.lesson) || !loop.frame()) return;
+            cmp->observe(drive::host_sim::Loop::view(*loop.frame()), loop.settings().roi_top_row,
+                         r.lesson, r.stick_steer);
+        };
+        src.float_drive = drive::host_sim::run_session(so, g_brain, hook);
+        if (!o.json) std::cerr << "\n";
+        if (!src.float_drive->error.empty()) {
+            std::cerr << "solar fxcompare: " << src.float_drive->error << "\n";
+            return 2;
+        }
+        src.name = o.scenario;
+        src.closed_loop = true;
+        if (!o.json) std::cerr << "  the fixed learner driving (solar-drive-fixed) ...\n";
+        src.fixed_drive =
+            run_fixed_drive(o.scenario, o.out + "/fixed_drive", o.seed, o.laps, o.teach_s);
+    }
+    nlohmann::json instr = {{"frames", 0}, {"error", "--callgrind-frames 0"}};
+    if (o.callgrind_frames > 0) {
+        if (!o.json) std::cerr << "  instruction counts (callgrind) ...\n";
+        instr = count_instructions(cmp->kept, o.out + "/callgrind");
+    }
+    return report(*cmp, src, instr, o.out, o.json);
+}
+
 }  // namespace
 
 void add_fxcompare_command(CLI::App& app) {
-    struct Opts {
-        std::string scenario = "loop", out = "out/fxcompare";
-        std::optional<unsigned> seed;
-        int laps = 10;
-        double teach_s = 60;
-        bool json = false;
-    };
     auto o = std::make_shared<Opts>();
     auto* c = app.add_subcommand(
-        "fxcompare", "The float and the fixed-point steering learner side by side on a scenario");
-    c->add_option("--scenario", o->scenario, "A bundled scenario's name or a JSON path")
-        ->capture_default_str();
+        "fxcompare",
+        "The float and the fixed-point steering learner side by side on a scenario or a log");
+    auto* scenario = c->add_option("--scenario", o->scenario,
+                                   "A bundled scenario's name or a JSON path (closed loop)")
+                         ->capture_default_str();
+    c->add_option("--log", o->log, "A drive log (NAME, NAME.slog or NAME.sidx) instead")
+        ->excludes(scenario);
     c->add_option("--out", o->out, "Report folder (report.json, report.md)")->capture_default_str();
     c->add_option("--seed", o->seed, "World seed (default: the scenario's)");
     c->add_option("--laps", o->laps, "Autonomous laps")
@@ -287,10 +582,18 @@ void add_fxcompare_command(CLI::App& app) {
     c->add_option("--teach-s", o->teach_s, "Seconds of teaching")
         ->check(CLI::Range(1.0, 3600.0))
         ->capture_default_str();
+    c->add_option("--callgrind-frames", o->callgrind_frames,
+                  "Lesson frames to count instructions on under callgrind (0: none)")
+        ->check(CLI::Range(0, 1000))
+        ->capture_default_str();
     c->add_flag("--json", o->json, "Print report.json on stdout instead of the table");
-    c->callback([o] {
-        exit_code() = run_fxcompare(o->scenario, o->out, o->seed, o->laps, o->teach_s, o->json);
-    });
+    c->callback([o] { exit_code() = run_fxcompare(*o); });
+
+    // What `fxcompare` runs under callgrind: features, predict and update per kept frame.
+    auto* k = app.add_subcommand("fxcompare-kernel", "");
+    k->group("");  // hidden
+    k->add_option("FRAMES", o->kernel, "frames.bin written by fxcompare")->required();
+    k->callback([o] { exit_code() = run_kernel(o->kernel); });
 }
 
 }  // namespace solar::cli

@@ -23,8 +23,8 @@ nlohmann::json replay(const std::string& stem, int& rc) {
     return nlohmann::json::parse(out, nullptr, false);
 }
 
-TEST(DriveLog, RecordedSessionReplaysToTheSameLearner) {
-    const std::string dir = temp_dir("log");
+// The loop, 10 s taught and 5 s driven, recorded to DIR/drive.
+dh::SessionOptions recorded_loop(const std::string& dir) {
     dh::SessionOptions o;
     o.scenario = "loop";
     o.teach_s = 10;
@@ -32,6 +32,12 @@ TEST(DriveLog, RecordedSessionReplaysToTheSameLearner) {
     o.storage_dir = dir + "/storage";
     o.record = dir + "/drive";
     o.trace = false;
+    return o;
+}
+
+TEST(DriveLog, RecordedSessionReplaysToTheSameLearner) {
+    const std::string dir = temp_dir("log");
+    const dh::SessionOptions o = recorded_loop(dir);
     const dh::SessionResult r = dh::run_session(o, brain());
     ASSERT_TRUE(r.error.empty()) << r.error;
     ASSERT_TRUE(std::filesystem::exists(dir + "/drive.sidx"));
@@ -61,6 +67,40 @@ TEST(DriveLog, RecordedSessionReplaysToTheSameLearner) {
     EXPECT_EQ(k["records"], j["records"]);
     EXPECT_EQ(k["vs_car_rmse"], j["vs_car_rmse"]);
     EXPECT_EQ(k["autonomous_predictions"], j["autonomous_predictions"]);
+}
+
+// `solar fxcompare --log`: the same recorded frames through the float and the fixed-point
+// features and learner; they decode the same strongest mode, and there is no closed loop.
+TEST(DriveLog, FxcompareRunsTheFloatAndTheFixedLearnerOverALog) {
+    const std::string dir = temp_dir("fxlog");
+    const dh::SessionOptions o = recorded_loop(dir);
+    const dh::SessionResult r = dh::run_session(o, brain());
+    ASSERT_TRUE(r.error.empty()) << r.error;
+    const std::string cmd = std::string(SOLAR_CLI) +
+                            " fxcompare --json --callgrind-frames 0 --log " + o.record + " --out " +
+                            dir + "/fx";
+    FILE* p = popen(cmd.c_str(), "r");
+    std::string out;
+    char buf[4096];
+    while (p && std::fgets(buf, sizeof buf, p)) out += buf;
+    const int rc = p ? pclose(p) : -1;
+    EXPECT_EQ(rc, 0);
+    const auto j = nlohmann::json::parse(out, nullptr, false);
+    ASSERT_FALSE(j.is_discarded()) << out;
+    EXPECT_EQ(j["lessons"].get<std::uint64_t>(), r.lessons);
+    EXPECT_GE(j["views"].get<int>(), 14 * 30);
+    EXPECT_GT(j["frames_compared"].get<int>(), 100);
+    // The strongest mode agrees on every view. The decoded steering differs by 0.004 spacings
+    // on average (measured); every difference over 0.1 spacings (5 of 442 views, at most 0.21)
+    // came after the first one to ten lessons, so this short log's p99 is 0.13 (the 60 s
+    // loop's is 0.005: ClosedLoop in tests/tools).
+    EXPECT_GE(j["mode_agreement"].get<double>(), 0.995);
+    EXPECT_LE(j["steer_diff_mean_spacings"].get<double>(), 0.01);
+    EXPECT_LE(j["feature_code_diff_max"].get<double>(), 3e-4);
+    EXPECT_TRUE(j["autonomy_float_pct"].is_null());
+    EXPECT_TRUE(j["autonomy_fixed_pct"].is_null());
+    EXPECT_EQ(j["linkage_bytes_fixed"].get<double>() * 4, j["linkage_bytes_float"].get<double>());
+    EXPECT_TRUE(std::filesystem::exists(dir + "/fx/report.md"));
 }
 
 TEST(DriveLog, ReplayRefusesWhatIsNotADriveLog) {

@@ -126,11 +126,19 @@ TEST(Fixed, WideProductsAndQuotientsMatchA128BitReference) {
         const u128 ref = static_cast<u128>(a) * b;
         ASSERT_EQ(p.hi, static_cast<std::uint64_t>(ref >> 64));
         ASSERT_EQ(p.lo, static_cast<std::uint64_t>(ref));
+        // Quotients of the wide product and of a 64-bit dividend, truncated and rounded, by
+        // the dispatching division and by the shift-and-subtract one a 32-bit core runs.
         const std::uint64_t dv = (rng() >> (rng() % 63)) | 1u;
-        const fx::U128 q = fx::div_u128(p, dv, false);
-        const u128 qr = ref / dv;
-        ASSERT_EQ(q.hi, static_cast<std::uint64_t>(qr >> 64));
-        ASSERT_EQ(q.lo, static_cast<std::uint64_t>(qr));
+        for (const fx::U128 n : {p, fx::U128{0, p.lo >> (rng() % 64)}})
+            for (const bool round : {false, true}) {
+                const u128 nn = (static_cast<u128>(n.hi) << 64) | n.lo;
+                const u128 qr = nn / dv + (round && 2 * (nn % dv) >= dv ? 1 : 0);
+                for (const fx::U128 q :
+                     {fx::div_u128(n, dv, round), fx::div_u128_shift(n, dv, round)}) {
+                    ASSERT_EQ(q.hi, static_cast<std::uint64_t>(qr >> 64));
+                    ASSERT_EQ(q.lo, static_cast<std::uint64_t>(qr));
+                }
+            }
     }
     // Mixed formats: q16_16 · uq2_14 is exact in q31_32; q31_32 / q16_16 rounds once.
     const q16_16 a{-3.14159};

@@ -1,6 +1,7 @@
 // Image features for road following (ALGORITHMS.md 5): the region below the horizon,
 // area-downsampled to a fixed grid, each cell channel coded; plus a coarse thumbnail for the
-// local regressions. Plain loops over a borrowed image: no OpenCV, no heap.
+// local regressions. Plain loops over a borrowed image: no OpenCV, no heap. One template for
+// every scalar S (float, or fixed point: sums of many pixels are then kept in num::Wide<S>).
 #pragma once
 
 #include <algorithm>
@@ -8,9 +9,12 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <type_traits>
 
 #include "solar/channels/channels.hpp"
 #include "solar/learn/sparse_input.hpp"
+#include "solar/numeric/fixed_eigen.hpp"
+#include "solar/numeric/math.hpp"
 
 namespace solar::features {
 
@@ -29,79 +33,93 @@ struct ImageView {
     }
 };
 
+// A constant in scalar S (for float the float literal itself).
+template <num::Real S>
+[[nodiscard]] constexpr S k(float v) noexcept {
+    return static_cast<S>(v);
+}
+
 // BT.601 limited-range YUV to RGB in 0..255 (the conversion OpenCV's COLOR_YUV2RGB_YUYV does).
+template <num::Real S = float>
 struct Rgb {
-    float r = 0, g = 0, b = 0;
+    S r{0}, g{0}, b{0};
 };
-[[nodiscard]] inline Rgb rgb_from_yuv(float y, float u, float v) noexcept {
-    const float l = 1.164f * (y - 16.f), cu = u - 128.f, cv = v - 128.f;
-    return {std::clamp(l + 1.596f * cv, 0.f, 255.f),
-            std::clamp(l - 0.813f * cv - 0.391f * cu, 0.f, 255.f),
-            std::clamp(l + 2.018f * cu, 0.f, 255.f)};
+template <num::Real S = float>
+[[nodiscard]] inline Rgb<S> rgb_from_yuv(std::type_identity_t<S> y, std::type_identity_t<S> u,
+                                         std::type_identity_t<S> v) noexcept {
+    const S l = k<S>(1.164f) * (y - k<S>(16.f)), cu = u - k<S>(128.f), cv = v - k<S>(128.f);
+    const S lo = k<S>(0.f), hi = k<S>(255.f);
+    return {std::clamp(l + k<S>(1.596f) * cv, lo, hi),
+            std::clamp(l - k<S>(0.813f) * cv - k<S>(0.391f) * cu, lo, hi),
+            std::clamp(l + k<S>(2.018f) * cu, lo, hi)};
 }
 // Pixel x of a YUYV row as RGB: its own Y with the U and V its pair shares.
-[[nodiscard]] inline Rgb yuyv_pixel(const std::uint8_t* row, int x) noexcept {
+template <num::Real S = float>
+[[nodiscard]] inline Rgb<S> yuyv_pixel(const std::uint8_t* row, int x) noexcept {
     const std::uint8_t* pair = row + 4 * (x / 2);
-    return rgb_from_yuv(row[2 * x], pair[1], pair[3]);
+    return rgb_from_yuv<S>(S(row[2 * x]), S(pair[1]), S(pair[3]));
 }
 
 // Source pixels [first, last] cover destination cell i; the end pixels only partly (weights).
+template <num::Real S = float>
 struct Span {
     int first = 0, last = -1;
-    float w_first = 0, w_last = 0;  // coverage of the first and last pixel, in pixels (<= 1)
+    S w_first{0}, w_last{0};  // coverage of the first and last pixel, in pixels (<= 1)
 };
 
 // How `n_src` pixels fall into `n_dst` equal cells (area averaging, as OpenCV's INTER_AREA).
-template <int NDst>
-void area_spans(int n_src, std::array<Span, static_cast<std::size_t>(NDst)>& out) noexcept {
+template <int NDst, num::Real S = float>
+void area_spans(int n_src, std::array<Span<S>, static_cast<std::size_t>(NDst)>& out) noexcept {
     const double scale = static_cast<double>(n_src) / NDst;
     for (int i = 0; i < NDst; ++i) {
         const double a = i * scale, b = (i + 1) * scale;
-        Span& s = out[static_cast<std::size_t>(i)];
+        Span<S>& s = out[static_cast<std::size_t>(i)];
         s.first = static_cast<int>(a);
         s.last = std::min(n_src - 1, static_cast<int>(b - 1e-9));
         if (s.first == s.last) {
-            s.w_first = s.w_last = static_cast<float>(b - a);
+            s.w_first = s.w_last = static_cast<S>(b - a);
         } else {
-            s.w_first = static_cast<float>(s.first + 1 - a);
-            s.w_last = static_cast<float>(b - s.last);
+            s.w_first = static_cast<S>(s.first + 1 - a);
+            s.w_last = static_cast<S>(b - s.last);
         }
     }
 }
 
-template <int W, int H>
-using Grid = std::array<float, static_cast<std::size_t>(W) * H>;
+template <int W, int H, num::Real S = float>
+using Grid = std::array<S, static_cast<std::size_t>(W) * H>;
 
-// Cell means of C per-pixel values (`pixel(row, x, vals)` writes C floats for pixel x of row) over
-// the W x H cells of the rows [top_row, height) of `img`. False (`out` untouched) for an
-// unusable image or ROI.
-template <int W, int H, int C, class PixelFn>
+// Cell means of C per-pixel values (`pixel(row, x, vals)` writes C values in S for pixel x of
+// row) over the W x H cells of the rows [top_row, height) of `img`. The sums are kept in
+// num::Wide<S> (a cell of a VGA frame sums thousands of grey levels). False (`out` untouched)
+// for an unusable image or ROI.
+template <int W, int H, int C, num::Real S, class PixelFn>
 bool area_downsample_with(const ImageView& img, int top_row,
-                          const std::array<Grid<W, H>*, static_cast<std::size_t>(C)>& out,
+                          const std::array<Grid<W, H, S>*, static_cast<std::size_t>(C)>& out,
                           PixelFn pixel) noexcept {
+    using A = num::Wide<S>;
     if (!img.valid() || top_row < 0 || img.height - top_row < H || img.width < W) return false;
-    std::array<Span, static_cast<std::size_t>(W)> xs{};
-    std::array<Span, static_cast<std::size_t>(H)> ys{};
-    area_spans<W>(img.width, xs);
-    area_spans<H>(img.height - top_row, ys);
-    const float cell_area =
-        static_cast<float>(img.width) / W * (static_cast<float>(img.height - top_row) / H);
+    std::array<Span<S>, static_cast<std::size_t>(W)> xs{};
+    std::array<Span<S>, static_cast<std::size_t>(H)> ys{};
+    area_spans<W, S>(img.width, xs);
+    area_spans<H, S>(img.height - top_row, ys);
+    const A cell_area = A(img.width) / A(W) * (A(img.height - top_row) / A(H));
+    const S one{1};
     for (int cy = 0; cy < H; ++cy) {
-        const Span& sy = ys[static_cast<std::size_t>(cy)];
-        std::array<std::array<float, static_cast<std::size_t>(C)>, static_cast<std::size_t>(W)>
-            acc{};
+        const Span<S>& sy = ys[static_cast<std::size_t>(cy)];
+        std::array<std::array<A, static_cast<std::size_t>(C)>, static_cast<std::size_t>(W)> acc{};
         for (int y = sy.first; y <= sy.last; ++y) {
-            const float wy = y == sy.first ? sy.w_first : (y == sy.last ? sy.w_last : 1.f);
+            const A wy{y == sy.first ? sy.w_first : (y == sy.last ? sy.w_last : one)};
             const std::uint8_t* row =
                 img.data + static_cast<std::ptrdiff_t>(top_row + y) * img.stride_bytes;
             for (int cx = 0; cx < W; ++cx) {
-                const Span& sx = xs[static_cast<std::size_t>(cx)];
-                std::array<float, static_cast<std::size_t>(C)> sum{};
+                const Span<S>& sx = xs[static_cast<std::size_t>(cx)];
+                std::array<A, static_cast<std::size_t>(C)> sum{};
                 for (int x = sx.first; x <= sx.last; ++x) {
-                    const float wx = x == sx.first ? sx.w_first : (x == sx.last ? sx.w_last : 1.f);
-                    std::array<float, static_cast<std::size_t>(C)> v{};
+                    const S wx = x == sx.first ? sx.w_first : (x == sx.last ? sx.w_last : one);
+                    const bool end = x == sx.first || x == sx.last;  // inside, x 1 is skipped
+                    std::array<S, static_cast<std::size_t>(C)> v{};
                     pixel(row, x, v.data());
-                    for (std::size_t c = 0; c < v.size(); ++c) sum[c] += wx * v[c];
+                    for (std::size_t c = 0; c < v.size(); ++c) sum[c] += A(end ? wx * v[c] : v[c]);
                 }
                 for (std::size_t c = 0; c < sum.size(); ++c)
                     acc[static_cast<std::size_t>(cx)][c] += wy * sum[c];
@@ -110,56 +128,57 @@ bool area_downsample_with(const ImageView& img, int top_row,
         for (int cx = 0; cx < W; ++cx)
             for (std::size_t c = 0; c < static_cast<std::size_t>(C); ++c)
                 (*out[c])[static_cast<std::size_t>(cy * W + cx)] =
-                    acc[static_cast<std::size_t>(cx)][c] / cell_area;
+                    S(acc[static_cast<std::size_t>(cx)][c] / cell_area);
     }
     return true;
 }
 
 // Mean intensity (0..255) of each of W x H cells of the rows [top_row, height) of `img`
 // (RGB is converted to luma first, BT.601 as OpenCV's RGB2GRAY; YUYV through its RGB).
-template <int W, int H>
-bool area_downsample(const ImageView& img, int top_row, Grid<W, H>& out) noexcept {
-    const auto luma = [](float r, float g, float b) {
-        return 0.299f * r + 0.587f * g + 0.114f * b;
+template <int W, int H, num::Real S>
+bool area_downsample(const ImageView& img, int top_row, Grid<W, H, S>& out) noexcept {
+    const auto luma = [](S r, S g, S b) {
+        return k<S>(0.299f) * r + k<S>(0.587f) * g + k<S>(0.114f) * b;
     };
     if (img.channels == 2)
-        return area_downsample_with<W, H, 1>(
-            img, top_row, {&out}, [&](const std::uint8_t* row, int x, float* v) noexcept {
-                const Rgb c = yuyv_pixel(row, x);
-                v[0] = luma(c.r, c.g, c.b);
-            });
+        return area_downsample_with<W, H, 1, S>(img, top_row, {&out},
+                                                [&](const std::uint8_t* row, int x, S* v) noexcept {
+                                                    const Rgb<S> c = yuyv_pixel<S>(row, x);
+                                                    v[0] = luma(c.r, c.g, c.b);
+                                                });
     const int n = img.channels;
-    return area_downsample_with<W, H, 1>(img, top_row, {&out},
-                                         [&](const std::uint8_t* row, int x, float* v) noexcept {
-                                             const std::uint8_t* p = row + x * n;
-                                             v[0] = n == 1 ? p[0] : luma(p[0], p[1], p[2]);
-                                         });
+    return area_downsample_with<W, H, 1, S>(
+        img, top_row, {&out}, [&](const std::uint8_t* row, int x, S* v) noexcept {
+            const std::uint8_t* p = row + x * n;
+            v[0] = n == 1 ? S(p[0]) : luma(S(p[0]), S(p[1]), S(p[2]));
+        });
 }
 
 // Mean R, G and B (0..255) of each cell; false unless `img` is in colour (RGB or YUYV).
-template <int W, int H>
-bool area_downsample_rgb(const ImageView& img, int top_row, Grid<W, H>& r, Grid<W, H>& g,
-                         Grid<W, H>& b) noexcept {
+template <int W, int H, num::Real S>
+bool area_downsample_rgb(const ImageView& img, int top_row, Grid<W, H, S>& r, Grid<W, H, S>& g,
+                         Grid<W, H, S>& b) noexcept {
     if (img.channels == 2)
-        return area_downsample_with<W, H, 3>(img, top_row, {&r, &g, &b},
-                                             [](const std::uint8_t* row, int x, float* v) noexcept {
-                                                 const Rgb c = yuyv_pixel(row, x);
-                                                 v[0] = c.r, v[1] = c.g, v[2] = c.b;
-                                             });
+        return area_downsample_with<W, H, 3, S>(img, top_row, {&r, &g, &b},
+                                                [](const std::uint8_t* row, int x, S* v) noexcept {
+                                                    const Rgb<S> c = yuyv_pixel<S>(row, x);
+                                                    v[0] = c.r, v[1] = c.g, v[2] = c.b;
+                                                });
     if (img.channels != 3) return false;
-    return area_downsample_with<W, H, 3>(img, top_row, {&r, &g, &b},
-                                         [](const std::uint8_t* row, int x, float* v) noexcept {
-                                             const std::uint8_t* p = row + 3 * x;
-                                             v[0] = p[0], v[1] = p[1], v[2] = p[2];
-                                         });
+    return area_downsample_with<W, H, 3, S>(img, top_row, {&r, &g, &b},
+                                            [](const std::uint8_t* row, int x, S* v) noexcept {
+                                                const std::uint8_t* p = row + 3 * x;
+                                                v[0] = S(p[0]), v[1] = S(p[1]), v[2] = S(p[2]);
+                                            });
 }
 
 // Luma of pixel x of a row (BT.601; YUYV carries it as Y).
-[[nodiscard]] inline float luma_at(const ImageView& img, const std::uint8_t* row, int x) noexcept {
-    if (img.channels == 1) return row[x];
-    if (img.channels == 2) return row[2 * x];
+template <num::Real S = float>
+[[nodiscard]] inline S luma_at(const ImageView& img, const std::uint8_t* row, int x) noexcept {
+    if (img.channels == 1) return S(row[x]);
+    if (img.channels == 2) return S(row[2 * x]);
     const std::uint8_t* p = row + 3 * x;
-    return 0.299f * p[0] + 0.587f * p[1] + 0.114f * p[2];
+    return k<S>(0.299f) * S(p[0]) + k<S>(0.587f) * S(p[1]) + k<S>(0.114f) * S(p[2]);
 }
 
 // Texture energy of each cell: the mean absolute luma gradient (forward differences across
@@ -167,40 +186,42 @@ bool area_downsample_rgb(const ImageView& img, int top_row, Grid<W, H>& r, Grid<
 // cell's mean luma (plus kTextureFloor) so that exposure does not change it. Rows
 // [top_row, height); false (`out` untouched) for an unusable image or ROI.
 inline constexpr float kTextureFloor = 8.f;
-template <int W, int H>
-bool area_texture(const ImageView& img, int top_row, Grid<W, H>& out) noexcept {
-    Grid<W, H> mean{};
+template <int W, int H, num::Real S>
+bool area_texture(const ImageView& img, int top_row, Grid<W, H, S>& out) noexcept {
+    Grid<W, H, S> mean{};
     const std::uint8_t* end = img.data + static_cast<std::ptrdiff_t>(img.height) * img.stride_bytes;
-    if (!area_downsample_with<W, H, 2>(
-            img, top_row, {&out, &mean}, [&](const std::uint8_t* row, int x, float* v) noexcept {
-                const float here = luma_at(img, row, x);
-                const float right = x + 1 < img.width ? luma_at(img, row, x + 1) : here;
+    if (!area_downsample_with<W, H, 2, S>(
+            img, top_row, {&out, &mean}, [&](const std::uint8_t* row, int x, S* v) noexcept {
+                const S here = luma_at<S>(img, row, x);
+                const S right = x + 1 < img.width ? luma_at<S>(img, row, x + 1) : here;
                 const std::uint8_t* below = row + img.stride_bytes;
-                const float down = below < end ? luma_at(img, below, x) : here;
-                v[0] = std::abs(right - here) + std::abs(down - here);
+                const S down = below < end ? luma_at<S>(img, below, x) : here;
+                v[0] = num::abs(right - here) + num::abs(down - here);
                 v[1] = here;
             }))
         return false;
-    for (std::size_t i = 0; i < out.size(); ++i) out[i] = out[i] / (mean[i] + kTextureFloor);
+    for (std::size_t i = 0; i < out.size(); ++i) out[i] = out[i] / (mean[i] + k<S>(kTextureFloor));
     return true;
 }
 
 // Chromaticity of a cell from its mean colour, unchanged when light scales R, G and B
 // alike (shadows, exposure): excess green (2G - R - B) / (R + G + B) (grass against a grey
 // road) and (R - B) / (R + G + B) (warm against cold: dirt, cones). 0 for a black cell.
+template <num::Real S = float>
 struct Chroma {
-    float excess_green = 0, red_blue = 0;
+    S excess_green{0}, red_blue{0};
     static constexpr float kDark = 12.f;  // R + G + B below this: too dark to tell a colour
-    [[nodiscard]] static Chroma of(float r, float g, float b) noexcept {
-        const float sum = r + g + b;
-        if (!(sum >= kDark)) return {};
-        return {(2.f * g - r - b) / sum, (r - b) / sum};
+    [[nodiscard]] static Chroma of(S r, S g, S b) noexcept {
+        const S sum = r + g + b;
+        if (!(sum >= k<S>(kDark))) return {};
+        return {(k<S>(2.f) * g - r - b) / sum, (r - b) / sum};
     }
 };
 
 // The learner's view of one frame: every cell of a W x H grid coded in Pix channels (sparse,
 // 3 active per cell and plane), and a (W/2) x (H/2) thumbnail per thumbnail plane in 0..1 plus
-// a bias term for the local regressions.
+// a bias term for the local regressions. All in scalar S: float, or a fixed-point format
+// (q16_16: core/numeric/README.md) for a learner without floating point.
 // - Plane 0 is luma over 0..255. With NormaliseGain it is scaled to a mean of kGainMean
 //   first, so a brighter or darker scene (sun, cloud, exposure) gives the same features.
 // - With WithChroma two more planes follow: excess green and red-blue chromaticity (Chroma,
@@ -214,13 +235,14 @@ struct Chroma {
 //   a few levels brighter or darker than its verge, which the 0..255 code resolves only to a
 //   fraction of a channel.
 template <int W, int H, int Pix, bool NormaliseGain = false, bool WithChroma = false,
-          bool WithTexture = false, bool WithContrast = false>
+          bool WithTexture = false, bool WithContrast = false, num::Real S = float>
 struct RoadFeatures {
     static constexpr float kGainMean = 110.f;
     static constexpr float kChromaLo = -0.4f, kChromaHi = 0.6f;
     static constexpr float kTextureHi = 0.8f;
     static constexpr float kContrastRange = 32.f;
     static_assert(W % 2 == 0 && H % 2 == 0, "the thumbnail halves the grid");
+    using Scalar = S;
     static constexpr int kCells = W * H;
     static constexpr int kPixelChannels = Pix;  // channels per cell and plane
     static constexpr int kPlanes =
@@ -231,22 +253,23 @@ struct RoadFeatures {
     static constexpr int kThumbW = W / 2, kThumbH = H / 2;
     static constexpr int kThumbPlanes = 1;
     static constexpr int kRegressors = kThumbW * kThumbH * kThumbPlanes + 1;
-    using Input = learn::SparseInput<float, kInputs, 3 * kCells * kPlanes>;
-    using Thumb = Eigen::Matrix<float, kRegressors, 1>;
+    using Input = learn::SparseInput<S, kInputs, 3 * kCells * kPlanes>;
+    using Thumb = Eigen::Matrix<S, kRegressors, 1>;
+    using Cells = Grid<W, H, S>;
 
-    Grid<W, H> grid{};                      // luma (after gain normalisation)
-    Grid<W, H> excess_green{}, red_blue{};  // chromaticity (WithChroma only)
-    Grid<W, H> texture{};                   // texture energy (WithTexture only)
-    Grid<W, H> contrast{};                  // luma minus its row's mean (WithContrast only)
+    Cells grid{};                      // luma (after gain normalisation)
+    Cells excess_green{}, red_blue{};  // chromaticity (WithChroma only)
+    Cells texture{};                   // texture energy (WithTexture only)
+    Cells contrast{};                  // luma minus its row's mean (WithContrast only)
     Input input;
     Thumb thumb = Thumb::Zero();
 
     // Fills everything from `img`, cells taken from the rows below `top_row`.
     bool compute(const ImageView& img, int top_row) noexcept {
-        static constexpr channels::Encoder<channels::Cos2Basis, channels::LinearLayout<float, Pix>>
-            kPixel{{0.f, 255.f}};
-        static constexpr channels::Encoder<channels::Cos2Basis, channels::LinearLayout<float, Pix>>
-            kChromaCode{{kChromaLo, kChromaHi}};
+        using A = num::Wide<S>;  // sums over a row or the whole grid
+        using Code = channels::Encoder<channels::Cos2Basis, channels::LinearLayout<S, Pix>>;
+        static constexpr Code kPixel{{k<S>(0.f), k<S>(255.f)}};
+        static constexpr Code kChromaCode{{k<S>(kChromaLo), k<S>(kChromaHi)}};
         input.clear();
         if (!downsample(img, top_row)) {
             input.valid = false;
@@ -259,10 +282,10 @@ struct RoadFeatures {
             }
         }
         if constexpr (NormaliseGain) {
-            float sum = 0;
-            for (const float v : grid) sum += v;
-            const float gain = kGainMean / std::max(1.f, sum / static_cast<float>(kCells));
-            for (float& v : grid) v = std::min(255.f, v * gain);
+            A sum{0};
+            for (const S v : grid) sum += A(v);
+            const S gain = k<S>(kGainMean) / std::max(S{1}, S(sum / A(kCells)));
+            for (S& v : grid) v = std::min(k<S>(255.f), v * gain);
         }
         for (int i = 0; i < kCells; ++i)
             input.add(kPixel.encode(grid[static_cast<std::size_t>(i)]), i * Pix);
@@ -274,25 +297,22 @@ struct RoadFeatures {
             }
         }
         if constexpr (WithTexture) {
-            static constexpr channels::Encoder<channels::Cos2Basis,
-                                               channels::LinearLayout<float, Pix>>
-                kTextureCode{{0.f, kTextureHi}};
+            static constexpr Code kTextureCode{{k<S>(0.f), k<S>(kTextureHi)}};
             for (int i = 0; i < kCells; ++i)
-                input.add(
-                    kTextureCode.encode(std::min(texture[static_cast<std::size_t>(i)], kTextureHi)),
-                    (kTexturePlane * kCells + i) * Pix);
+                input.add(kTextureCode.encode(
+                              std::min(texture[static_cast<std::size_t>(i)], k<S>(kTextureHi))),
+                          (kTexturePlane * kCells + i) * Pix);
         }
         if constexpr (WithContrast) {
-            static constexpr channels::Encoder<channels::Cos2Basis,
-                                               channels::LinearLayout<float, Pix>>
-                kContrastCode{{-kContrastRange, kContrastRange}};
+            static constexpr Code kContrastCode{{-k<S>(kContrastRange), k<S>(kContrastRange)}};
             for (int y = 0; y < H; ++y) {
-                float row_sum = 0;
-                for (int x = 0; x < W; ++x) row_sum += grid[static_cast<std::size_t>(y * W + x)];
-                const float row_mean = row_sum / static_cast<float>(W);
+                A row_sum{0};
+                for (int x = 0; x < W; ++x) row_sum += A(grid[static_cast<std::size_t>(y * W + x)]);
+                const S row_mean = S(row_sum / A(W));
                 for (int x = 0; x < W; ++x) {
                     const auto i = static_cast<std::size_t>(y * W + x);
-                    contrast[i] = std::clamp(grid[i] - row_mean, -kContrastRange, kContrastRange);
+                    contrast[i] =
+                        std::clamp(grid[i] - row_mean, -k<S>(kContrastRange), k<S>(kContrastRange));
                     input.add(kContrastCode.encode(contrast[i]),
                               (kContrastPlane * kCells + static_cast<int>(i)) * Pix);
                 }
@@ -301,12 +321,13 @@ struct RoadFeatures {
         // A grey camera has no chromaticity: its thumbnail is luma, else the regressions
         // would see a constant.
         if (!WithChroma || !colour(img))
-            thumbnail(grid, 0, [](float v) { return v / 255.f; });
+            thumbnail(grid, 0, [](S v) { return v / k<S>(255.f); });
         else
-            thumbnail(excess_green, 0, [](float v) {
-                return std::clamp((v - kChromaLo) / (kChromaHi - kChromaLo), 0.f, 1.f);
+            thumbnail(excess_green, 0, [](S v) {
+                return std::clamp((v - k<S>(kChromaLo)) / (k<S>(kChromaHi) - k<S>(kChromaLo)), S{0},
+                                  S{1});
             });
-        thumb(kRegressors - 1) = 1.f;
+        thumb(kRegressors - 1) = S{1};
         return input.valid;
     }
 
@@ -317,36 +338,36 @@ private:
     bool downsample(const ImageView& img, int top_row) noexcept {
         if constexpr (WithChroma) {
             if (colour(img)) {
-                Grid<W, H>& r = excess_green;  // R, G, B in the chroma grids and the luma grid
-                Grid<W, H>& g = grid;
-                Grid<W, H>& b = red_blue;
+                Cells& r = excess_green;  // R, G, B in the chroma grids and the luma grid
+                Cells& g = grid;
+                Cells& b = red_blue;
                 if (!area_downsample_rgb<W, H>(img, top_row, r, g, b)) return false;
                 for (std::size_t i = 0; i < grid.size(); ++i) {
-                    const float rr = r[i], gg = g[i], bb = b[i];
-                    const Chroma c = Chroma::of(rr, gg, bb);
-                    grid[i] = 0.299f * rr + 0.587f * gg + 0.114f * bb;  // BT.601 luma
+                    const S rr = r[i], gg = g[i], bb = b[i];
+                    const Chroma<S> c = Chroma<S>::of(rr, gg, bb);
+                    grid[i] = k<S>(0.299f) * rr + k<S>(0.587f) * gg + k<S>(0.114f) * bb;  // BT.601
                     excess_green[i] = c.excess_green;
                     red_blue[i] = c.red_blue;
                 }
                 return true;
             }
-            excess_green.fill(0.f);
-            red_blue.fill(0.f);
+            excess_green.fill(S{0});
+            red_blue.fill(S{0});
         }
         return area_downsample<W, H>(img, top_row, grid);
     }
 
     // Averaging 2 x 2 equal cells is the area downsampling of the same rows to half size.
     template <class Scale>
-    void thumbnail(const Grid<W, H>& g, int offset, Scale scale) noexcept {
+    void thumbnail(const Cells& g, int offset, Scale scale) noexcept {
         for (int ty = 0; ty < kThumbH; ++ty)
             for (int tx = 0; tx < kThumbW; ++tx) {
                 const auto at = [&](int x, int y) {
                     return g[static_cast<std::size_t>(y * W + x)];
                 };
-                const float m = at(2 * tx, 2 * ty) + at(2 * tx + 1, 2 * ty) +
-                                at(2 * tx, 2 * ty + 1) + at(2 * tx + 1, 2 * ty + 1);
-                thumb(offset + ty * kThumbW + tx) = scale(m / 4.f);
+                const S m = at(2 * tx, 2 * ty) + at(2 * tx + 1, 2 * ty) + at(2 * tx, 2 * ty + 1) +
+                            at(2 * tx + 1, 2 * ty + 1);
+                thumb(offset + ty * kThumbW + tx) = scale(m / k<S>(4.f));
             }
     }
 };

@@ -1,6 +1,7 @@
 // Fixed-point scalars: Q formats in integers only, rounding to nearest and saturating.
 #pragma once
 
+#include <bit>
 #include <concepts>
 #include <cstdint>
 #include <limits>
@@ -94,11 +95,12 @@ struct U128 {
     return shr(add(x, half), s);
 }
 
-// n / d (magnitudes, d > 0) rounded to nearest, ties away, or truncated, by shift and subtract:
-// 128 steps, exact; used where the shifted dividend does not fit 64 bits (rare).
-[[nodiscard]] constexpr U128 div_u128(U128 n, std::uint64_t d, bool round) noexcept {
+// n / d (magnitudes, d > 0) rounded to nearest, ties away, or truncated, by shift and subtract
+// from n's highest set bit: exact, any CPU (what a 32-bit core runs for a dividend over 64 bits).
+[[nodiscard]] constexpr U128 div_u128_shift(U128 n, std::uint64_t d, bool round) noexcept {
     U128 q{}, r{};
-    for (int i = 127; i >= 0; --i) {
+    const int top = n.hi ? 127 - std::countl_zero(n.hi) : 63 - std::countl_zero(n.lo | 1u);
+    for (int i = top; i >= 0; --i) {
         r = shl(r, 1);
         r.lo |= (shr(n, i).lo & 1u);
         if (!less(r, U128{0, d})) {
@@ -109,6 +111,27 @@ struct U128 {
     // remainder r < d: up if 2r >= d
     if (round && !less(shl(r, 1), U128{0, d})) q = add(q, U128{0, 1});
     return q;
+}
+
+// The same quotient, faster: a dividend that fits 64 bits goes to the CPU's 64-bit division
+// (libgcc's on a 32-bit core), a wider one to the compiler's 128-bit division where it has one
+// (64-bit CPUs), else to div_u128_shift.
+[[nodiscard]] constexpr U128 div_u128(U128 n, std::uint64_t d, bool round) noexcept {
+    if (n.hi == 0) {
+        U128 q{0, n.lo / d};
+        if (round && n.lo % d >= d - n.lo % d) q = add(q, U128{0, 1});  // 2r >= d
+        return q;
+    }
+#if defined(__SIZEOF_INT128__)
+    __extension__ using Wide = unsigned __int128;
+    const Wide nn = (static_cast<Wide>(n.hi) << 64) | n.lo, q = nn / d, r = nn % d;
+    U128 out{static_cast<std::uint64_t>(q >> 64), static_cast<std::uint64_t>(q)};
+    if (round && static_cast<std::uint64_t>(r) >= d - static_cast<std::uint64_t>(r))
+        out = add(out, U128{0, 1});
+    return out;
+#else
+    return div_u128_shift(n, d, round);
+#endif
 }
 
 // Largest magnitude a format can hold on the positive and on the negative side.

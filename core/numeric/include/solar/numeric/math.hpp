@@ -15,6 +15,20 @@ namespace solar::num {
 template <class S>
 concept Real = std::floating_point<S> || is_fixed_v<S>;
 
+// Where a sum of many values of S is kept (a cell's pixels, a row, the whole grid): S itself for
+// floating point, q31_32 for q16_16 (31 integer bits: 8 million pixels of 255 do not saturate
+// it, at a finer resolution).
+template <Real S>
+struct WideOf {
+    using type = S;
+};
+template <>
+struct WideOf<q16_16> {
+    using type = q31_32;
+};
+template <Real S>
+using Wide = typename WideOf<S>::type;
+
 template <Real S>
 inline constexpr S kPi = [] {
     if constexpr (std::floating_point<S>)
