@@ -158,6 +158,25 @@ struct PairParts {
     return p;
 }
 
+// Why a model file larger than this build's buffer is refused, from its first bytes (`head`,
+// what a storage read that overflowed left in the buffer): a pair whose steering model holds
+// another scalar (a float model in a fixed build) is kScalarMismatch, anything else
+// kSizeMismatch (larger than any model this build makes).
+template <num::Real S = config::LearnerScalar>
+[[nodiscard]] learn::LoadError oversized_reason(std::span<const std::byte> head) noexcept {
+    std::uint16_t version = 0;
+    if (head.size() < kPairHeaderBytes || std::memcmp(head.data(), kPairMagic.data(), 4) != 0)
+        return learn::LoadError::kSizeMismatch;
+    std::memcpy(&version, head.data() + 4, 2);
+    const std::size_t header = version == 1 ? kPairHeaderBytesV1 : kPairHeaderBytes;
+    if (version < 1 || version > kPairVersion) return learn::LoadError::kSizeMismatch;
+    const learn::ModelInfo steer = learn::inspect_model(head.subspan(header));
+    const bool whole_header = steer.status == learn::LoadError::kTruncated && steer.version != 0;
+    return whole_header && steer.scalar != learn::scalar_format_of<S>()
+               ? learn::LoadError::kScalarMismatch
+               : learn::LoadError::kSizeMismatch;
+}
+
 namespace detail {
 // A learner's model from `blob`, refused if its parameters are not the build's (thresholds
 // are the program's, not the file's). A file that differs only in the divergence's power and/or
@@ -237,8 +256,8 @@ PairReport load_models(S& storage, std::string_view name, Brain& b) noexcept {
         r.regression_loaded = r.familiarity_loaded = r.power_adopted = r.rates_adopted = false;
         b.reset();  // one of them may have loaded: a pair or nothing
     } else if (st == hal::Status::kOverflow) {
+        steer_error = throttle_error = oversized_reason(b.buffer);  // larger than any we make
         b.reset();
-        steer_error = throttle_error = learn::LoadError::kSizeMismatch;  // larger than any we make
     } else {
         b.reset();
         r.steer.state = r.throttle.state = ModelState::kUnreadable;  // leave it where it is

@@ -90,6 +90,10 @@ TEST(MemoryStorage, ReplacesWholeBlobsAndReportsSizes) {
     ASSERT_EQ(s.write("n", a), Status::kOk);
     EXPECT_EQ(s.read("n", tiny, size), Status::kOverflow);
     EXPECT_EQ(size, 3u);
+    std::array<std::byte, 2> head{};
+    EXPECT_EQ(s.read("n", head, size), Status::kOverflow);
+    EXPECT_EQ(head[0], std::byte{1});  // the blob's first bytes
+    EXPECT_EQ(head[1], std::byte{2});
     EXPECT_EQ(s.write("x", a), Status::kOverflow);  // both slots used
     EXPECT_EQ(s.rename("n", "m"), Status::kOk);     // replaces m
     ASSERT_EQ(s.read("m", out, size), Status::kOk);

@@ -158,6 +158,27 @@ sed 's/^/SOLAR-TARGET: refused| /' /tmp/refused.log
   ! grep -q "mode teach" /tmp/refused.log
 check prearm-refusal $? "exit $refused_rc, $(grep 'refused:' /tmp/refused.log)"
 
+# The build with the fixed-point learner (solar-drive-fixed, q16_16): the float model the runs
+# above saved is refused (scalar_mismatch) and put aside; it starts empty, learns from the
+# gamepad and saves a model of its own at the end.
+solar-drive-fixed --config /etc/solar/car.toml > /tmp/fixed.log 2>&1 3>&- &
+drive=$!
+for i in $(seq 1 100); do grep -q "may arm\|REFUSES" /tmp/fixed.log 2>/dev/null && break; sleep 0.2; done
+pad key 307 1; pad key 307 0
+pad axis 1 -6000
+for i in 1 2 3; do pad axis 0 -20000; pad sleep 700; pad axis 0 20000; pad sleep 700; done
+pad axis 0 0; pad axis 1 0; pad key 304 1; pad key 304 0; pad sleep 300
+sleep 5.5   # the gamepad plays the 4.5 s above (pad returns at once)
+kill -TERM $drive
+wait $drive
+fixed_rc=$?
+sed 's/^/SOLAR-TARGET: fixed| /' /tmp/fixed.log
+grep -q "model refused (scalar_mismatch, kept as " /tmp/fixed.log && grep -q "may arm" /tmp/fixed.log
+check fixed-refuses-float-model $? "$(grep 'solar-drive: model' /tmp/fixed.log)"
+fixed_lessons=$(grep -o '[0-9]* lessons' /tmp/fixed.log | tail -1 | cut -d' ' -f1)
+[ "$fixed_rc" = 0 ] && [ "${fixed_lessons:-0}" -gt 30 ] && grep -q "final save written" /tmp/fixed.log
+check fixed-learns $? "exit $fixed_rc, $(grep 'stopped:' /tmp/fixed.log)"
+
 # The gamepad goes away mid-drive (the uinput device destroyed): a lost RC, failsafe (cause 2).
 solar-drive --config /etc/solar/car.toml > /tmp/unplug.log 2>&1 3>&- &
 drive=$!

@@ -53,7 +53,7 @@ cp "$work/x/usr/bin/cansend" "$work/x/usr/bin/candump" "$work/root/bin/"
 for l in ld-linux-aarch64.so.1 libc.so.6 libm.so.6 libstdc++.so.6 libgcc_s.so.1; do
   cp -L "$sysroot/lib/$l" "$work/root/lib/"
 done
-for b in solar-drive solar-selftest solar-target-gamepad solar-target-can; do
+for b in solar-drive solar-drive-fixed solar-selftest solar-target-gamepad solar-target-can; do
   cp "$bin/$b" "$work/root/solar/"
 done
 cp "$here/guest-init.sh" "$work/root/init"

@@ -2,7 +2,9 @@
 // self-test's pre-arm checks (a failed one refuses arming, says which and exits 3 so that
 // systemd restarts it and checks again), then drives until SIGTERM/SIGINT, printing mode
 // changes and failsafes; tells systemd when it is ready; at the end neutral, then the save.
+// Built with SOLAR_FIXED_LEARNER it is solar-drive-fixed: the learner in q16_16 (config.hpp).
 #include <CLI/CLI.hpp>
+#include <array>
 #include <csignal>
 #include <cstdio>
 
@@ -13,6 +15,7 @@ namespace {
 using solar::hal::kNsPerS;
 namespace drive = solar::drive;
 namespace lc = solar::linux_car;
+namespace learn = solar::learn;
 
 volatile std::sig_atomic_t g_stop = 0;
 void on_signal(int) {
@@ -94,10 +97,20 @@ int main(int argc, char** argv) {
         std::printf("solar-drive: %s cannot open: driving without it\n",
                     g_cfg.watchdog_device.c_str());
     const drive::BootReport boot = loop.boot();
+    // A refused model says why (its own fault or its partner's) and where it was put aside.
+    std::array<char, 160> model{};
+    const learn::LoadError why =
+        boot.steer.error != learn::LoadError::kOk ? boot.steer.error : boot.throttle.error;
+    if (boot.steer.state == drive::ModelState::kRefused)
+        std::snprintf(model.data(), model.size(), "refused (%s, %s%s)",
+                      learn::to_string(why).data(),
+                      boot.steer.kept_name().empty() ? "not kept" : "kept as ",
+                      boot.steer.kept_name().data());
+    else
+        std::snprintf(model.data(), model.size(), "%s", drive::to_string(boot.steer.state).data());
     std::printf(
-        "solar-drive: model %s (regressions %s, familiarity %s%s%s), %s\n",
-        drive::to_string(boot.steer.state).data(), boot.regression_loaded ? "loaded" : "empty",
-        boot.familiarity_loaded ? "loaded" : "empty",
+        "solar-drive: model %s (regressions %s, familiarity %s%s%s), %s\n", model.data(),
+        boot.regression_loaded ? "loaded" : "empty", boot.familiarity_loaded ? "loaded" : "empty",
         boot.power_adopted ? "; taught with another divergence power, read with this build's" : "",
         boot.rates_adopted ? "; taught with other learning rates, learns with this build's" : "",
         boot.ok() ? "may arm" : "REFUSES TO ARM");

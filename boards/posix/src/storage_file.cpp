@@ -152,19 +152,17 @@ hal::Status StorageFile::read(std::string_view name, std::span<std::byte> out,
         return hal::Status::kIoError;
     }
     size = static_cast<std::size_t>(st.st_size);
-    if (size > out.size()) {
-        ::close(fd);
-        return hal::Status::kOverflow;
-    }
+    const std::size_t want = size < out.size() ? size : out.size();  // a larger blob: its head
     std::size_t done = 0;
-    while (done < size) {
-        const ssize_t r = ::read(fd, out.data() + done, size - done);
+    while (done < want) {
+        const ssize_t r = ::read(fd, out.data() + done, want - done);
         if (r < 0 && errno == EINTR) continue;
         if (r <= 0) break;
         done += static_cast<std::size_t>(r);
     }
     ::close(fd);
-    return done == size ? hal::Status::kOk : hal::Status::kIoError;
+    if (done != want) return hal::Status::kIoError;
+    return size > out.size() ? hal::Status::kOverflow : hal::Status::kOk;
 }
 
 hal::Status StorageFile::remove(std::string_view name) noexcept {

@@ -450,6 +450,40 @@ TEST(DriveLoop, CorruptModelIsKeptAsideAndTheCarStartsEmpty) {
     EXPECT_GT(brain().steer.samples(), 0u);
 }
 
+// A model file larger than any this build makes is refused before it is read whole: as another
+// scalar's when its head says so (a float car's model on a fixed-point car, solar-drive-fixed),
+// else as another size; either way kept aside.
+TEST(DriveLoop, AnOversizedModelIsRefusedAsAnotherScalarsOrAnotherSize) {
+    const std::string dir = temp_dir("oversized");
+    {
+        Car car("loop", 1e9, 120, {}, dir);
+        car.run_until(3);
+        car.dev->can.inject(can::pack(can::Command{can::ArmRequest::kDisarm}));
+        ASSERT_TRUE(car.step().saved);
+    }
+    std::ifstream in(dir + "/drive.model", std::ios::binary);
+    std::vector<char> raw((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    std::vector<std::byte> file(raw.size());
+    std::memcpy(file.data(), raw.data(), raw.size());
+    ASSERT_EQ(file.size(), Brain::kBufferBytes);
+    // What a fixed build's smaller buffer holds of this float file: its head.
+    const std::span<const std::byte> head(file.data(), file.size() / 4);
+    EXPECT_EQ(oversized_reason<num::q16_16>(head), learn::LoadError::kScalarMismatch);
+    EXPECT_EQ(oversized_reason<float>(head), learn::LoadError::kSizeMismatch);
+    EXPECT_EQ(oversized_reason<num::q16_16>(head.first(30)), learn::LoadError::kSizeMismatch);
+
+    // On this (float) car: a float file with bytes after it is too large, not another scalar.
+    {
+        std::ofstream out(dir + "/drive.model", std::ios::binary | std::ios::app);
+        out << "trailing bytes";
+    }
+    Car car("loop", 1e9, 120, {}, dir);
+    EXPECT_EQ(car.boot.steer.state, ModelState::kRefused);
+    EXPECT_EQ(car.boot.steer.error, learn::LoadError::kSizeMismatch);
+    EXPECT_EQ(car.boot.steer.kept_name(), "drive.model.rejected-1");
+    EXPECT_TRUE(std::filesystem::exists(dir + "/drive.model.rejected-1"));
+}
+
 TEST(DriveLoop, AfterARebootTheLocalRegressionsAreAsSaved) {
     // The models and the local regressions are saved together: after a reboot the car steers
     // with what it had learnt, regressions included (before [5] a reboot lost them).

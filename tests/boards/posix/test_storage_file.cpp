@@ -50,6 +50,7 @@ TEST(StorageFile, WritesReadsRenamesRemoves) {
     std::vector<std::byte> small(10);
     EXPECT_EQ(s.read("model.bin", small, size), hal::Status::kOverflow);
     EXPECT_EQ(size, 40u);
+    EXPECT_EQ(small, blob(10, 2));  // the blob's head
     EXPECT_EQ(s.rename("model.bin", "model.bad-1"), hal::Status::kOk);
     EXPECT_EQ(s.read("model.bin", out, size), hal::Status::kNotFound);
     EXPECT_EQ(s.remove("model.bad-1"), hal::Status::kOk);

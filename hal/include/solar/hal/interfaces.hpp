@@ -82,7 +82,8 @@ concept Clock = requires(C c, StampNs t) {
 };
 
 // Named blobs. write() replaces atomically: a reader sees the old blob or the new one,
-// never a mix. read() copies into `out` and returns the blob's size (kOverflow if larger).
+// never a mix. read() copies into `out` and returns the blob's size; kOverflow if larger, with
+// the blob's first out.size() bytes in `out` (enough to tell what it is from its header).
 // begin_write() starts the same replacement without waiting for the medium (a control loop
 // must not): `blob` must stay untouched until poll_write() stops answering kNotReady and
 // gives the write's result; one write at a time (kNotReady while one is in flight).

@@ -35,9 +35,9 @@ public:
         const Slot* s = find(name);
         if (!s) return Status::kNotFound;
         size = s->size;
-        if (s->size > out.size()) return Status::kOverflow;
-        for (std::size_t i = 0; i < s->size; ++i) out[i] = s->data[i];
-        return Status::kOk;
+        const std::size_t n = s->size < out.size() ? s->size : out.size();
+        for (std::size_t i = 0; i < n; ++i) out[i] = s->data[i];
+        return s->size > out.size() ? Status::kOverflow : Status::kOk;
     }
     Status remove(std::string_view name) noexcept {
         Slot* s = find(name);
