@@ -4,6 +4,7 @@
 // aside under another name or, if it cannot be, never overwritten.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -159,22 +160,27 @@ struct PairParts {
 }
 
 // Why a model file larger than this build's buffer is refused, from its first bytes (`head`,
-// what a storage read that overflowed left in the buffer): a pair whose steering model holds
-// another scalar (a float model in a fixed build) is kScalarMismatch, anything else
-// kSizeMismatch (larger than any model this build makes).
+// what a storage read that overflowed left in the buffer): not a pair file (kBadMagic), a pair
+// version this build does not read (kBadVersion), a steering model in another scalar (a float
+// model in a fixed build: kScalarMismatch), else kSizeMismatch (larger than any model this build
+// makes).
 template <num::Real S = config::LearnerScalar>
 [[nodiscard]] learn::LoadError oversized_reason(std::span<const std::byte> head) noexcept {
+    if (head.size() < kPairHeaderBytes) return learn::LoadError::kSizeMismatch;
+    if (std::memcmp(head.data(), kPairMagic.data(), 4) != 0) return learn::LoadError::kBadMagic;
     std::uint16_t version = 0;
-    if (head.size() < kPairHeaderBytes || std::memcmp(head.data(), kPairMagic.data(), 4) != 0)
-        return learn::LoadError::kSizeMismatch;
+    std::uint32_t steer_bytes = 0;
     std::memcpy(&version, head.data() + 4, 2);
+    std::memcpy(&steer_bytes, head.data() + 8, 4);
+    if (version < 1 || version > kPairVersion) return learn::LoadError::kBadVersion;
     const std::size_t header = version == 1 ? kPairHeaderBytesV1 : kPairHeaderBytes;
-    if (version < 1 || version > kPairVersion) return learn::LoadError::kSizeMismatch;
-    const learn::ModelInfo steer = learn::inspect_model(head.subspan(header));
-    const bool whole_header = steer.status == learn::LoadError::kTruncated && steer.version != 0;
-    return whole_header && steer.scalar != learn::scalar_format_of<S>()
-               ? learn::LoadError::kScalarMismatch
-               : learn::LoadError::kSizeMismatch;
+    const std::span<const std::byte> steer =
+        head.subspan(header, std::min<std::size_t>(steer_bytes, head.size() - header));
+    const learn::ModelInfo info = learn::inspect_model(steer);
+    const bool parsed = info.version >= learn::kModelVersionOldest &&
+                        info.version <= learn::kModelVersion;  // its header was read
+    return parsed && info.scalar != learn::scalar_format_of<S>() ? learn::LoadError::kScalarMismatch
+                                                                 : learn::LoadError::kSizeMismatch;
 }
 
 namespace detail {

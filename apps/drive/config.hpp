@@ -10,8 +10,8 @@ namespace solar::drive::config {
 
 // The learners' scalar, a compile-time choice: float, or fixed point (q16_16 with the linkage in
 // 16 bits, core/numeric) where the build defines SOLAR_FIXED_LEARNER (solar-drive-fixed on
-// host_sim). The features are computed in it too; the self-assessment's histograms, the local
-// regressions and telemetry are float either way (Scalar).
+// host_sim and linux_car). The features are computed in it too; the self-assessment's
+// histograms, the local regressions and telemetry are float either way (Scalar).
 #if defined(SOLAR_FIXED_LEARNER)
 using LearnerScalar = num::q16_16;
 #else

@@ -17,6 +17,18 @@ target_link_libraries(solar_selftest_checks PUBLIC solar::linux_car solar::drive
 target_compile_definitions(solar_selftest_checks PUBLIC EIGEN_RUNTIME_NO_MALLOC)
 
 if(SOLAR_BOARD STREQUAL "linux_car")
+  # The same checks for the drive built with the fixed-point learner (solar-drive-fixed),
+  # compiled apart: check_loop.cpp holds a drive::Brain, whose learner type the define changes
+  # (one program must not see two definitions of it).
+  add_library(solar_selftest_checks_fixed STATIC checks.cpp check_loop.cpp)
+  target_include_directories(solar_selftest_checks_fixed PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(solar_selftest_checks_fixed PUBLIC solar::linux_car solar::drive
+                        solar_golden PRIVATE solar::warnings)
+  target_compile_definitions(solar_selftest_checks_fixed PUBLIC EIGEN_RUNTIME_NO_MALLOC
+                             SOLAR_FIXED_LEARNER)
+endif()
+
+if(SOLAR_BOARD STREQUAL "linux_car")
   add_executable(solar-selftest main.cpp)
   target_link_libraries(solar-selftest PRIVATE solar_selftest_checks solar_alloc_counter
                         solar::cli11 solar::warnings)

@@ -173,11 +173,21 @@ kill -TERM $drive
 wait $drive
 fixed_rc=$?
 sed 's/^/SOLAR-TARGET: fixed| /' /tmp/fixed.log
-grep -q "model refused (scalar_mismatch, kept as " /tmp/fixed.log && grep -q "may arm" /tmp/fixed.log
+grep -q "model refused (scalar_mismatch: this build learns in fixed q16_16" /tmp/fixed.log &&
+  grep -q "may arm" /tmp/fixed.log
 check fixed-refuses-float-model $? "$(grep 'solar-drive: model' /tmp/fixed.log)"
 fixed_lessons=$(grep -o '[0-9]* lessons' /tmp/fixed.log | tail -1 | cut -d' ' -f1)
 [ "$fixed_rc" = 0 ] && [ "${fixed_lessons:-0}" -gt 30 ] && grep -q "final save written" /tmp/fixed.log
 check fixed-learns $? "exit $fixed_rc, $(grep 'stopped:' /tmp/fixed.log)"
+# Booted again, the fixed build loads the model it saved. (The float run below refuses it in
+# turn, as scalar_mismatch, and starts empty: it only needs the gamepad.)
+solar-drive-fixed --config /etc/solar/car.toml > /tmp/fixed2.log 2>&1 3>&- &
+drive=$!
+for i in $(seq 1 100); do grep -q "may arm\|REFUSES" /tmp/fixed2.log 2>/dev/null && break; sleep 0.2; done
+kill -TERM $drive
+wait $drive
+grep -q "solar-drive: model loaded" /tmp/fixed2.log
+check fixed-reloads $? "$(grep 'solar-drive: model' /tmp/fixed2.log)"
 
 # The gamepad goes away mid-drive (the uinput device destroyed): a lost RC, failsafe (cause 2).
 solar-drive --config /etc/solar/car.toml > /tmp/unplug.log 2>&1 3>&- &

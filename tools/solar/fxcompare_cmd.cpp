@@ -211,11 +211,11 @@ private:
 // Each measured call in a function of its own that the optimiser may not inline, clone or fold
 // into its caller, so that callgrind's inclusive count per function is the call's cost.
 extern "C" {
-[[gnu::noipa]] void solar_fx_features_float(const features::ImageView* v, int roi) {
-    g_float_features.compute(*v, roi);
+[[gnu::noipa]] void solar_fx_features_float(const features::ImageView* v, int roi_top_row) {
+    g_float_features.compute(*v, roi_top_row);
 }
-[[gnu::noipa]] void solar_fx_features_fixed(const features::ImageView* v, int roi) {
-    g_fixed_features.compute(*v, roi);
+[[gnu::noipa]] void solar_fx_features_fixed(const features::ImageView* v, int roi_top_row) {
+    g_fixed_features.compute(*v, roi_top_row);
 }
 [[gnu::noipa]] void solar_fx_predict_float(FloatLearner::Output* u) {
     g_float.predict(g_float_features.input, *u);
@@ -313,8 +313,16 @@ std::filesystem::path self_dir() {
     return std::filesystem::read_symlink("/proc/self/exe", ec).parent_path();
 }
 
+// A path or argument as one shell word ('...' with any ' in it closed, escaped and reopened).
+std::string quoted(const std::string& s) {
+    std::string q = "'";
+    for (const char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+    return q + "'";
+}
+
 // Instructions per call (x86-64 or whatever this machine is, as callgrind counts them) of the
-// six measured functions over `frames`; a JSON null per figure and the reason when it cannot run.
+// six measured functions over `frames`, on learners that start empty (a session's first
+// lessons); without them, `error` says why.
 nlohmann::json count_instructions(const std::vector<KeptFrame>& frames, const std::string& dir) {
     nlohmann::json j = {{"frames", frames.size()}};
     const auto fail = [&](const std::string& why) {
@@ -330,18 +338,23 @@ nlohmann::json count_instructions(const std::vector<KeptFrame>& frames, const st
     const std::string frames_path = dir + "/frames.bin", out_path = dir + "/callgrind.out";
     if (ec || !write_kernel_frames(frames_path, frames)) return fail("cannot write " + frames_path);
     const std::string exe = (self_dir() / "solar").string();
-    run_capture(fmt::format("valgrind --tool=callgrind --callgrind-out-file='{}' '{}' "
-                            "fxcompare-kernel '{}' >/dev/null 2>'{}/valgrind.log'",
-                            out_path, exe, frames_path, dir),
+    run_capture(fmt::format("valgrind --tool=callgrind --callgrind-out-file={} {} "
+                            "fxcompare-kernel {} >/dev/null 2>{}",
+                            quoted(out_path), quoted(exe), quoted(frames_path),
+                            quoted(dir + "/valgrind.log")),
                 rc);
     if (!WIFEXITED(rc) || WEXITSTATUS(rc) != 0)
         return fail("callgrind failed (see " + dir + "/valgrind.log)");
     const std::string annotated = run_capture(
-        fmt::format("callgrind_annotate --inclusive=yes --auto=no '{}' 2>&1", out_path), rc);
+        fmt::format("callgrind_annotate --inclusive=yes --threshold=100 --auto=no {} 2>&1",
+                    quoted(out_path)),
+        rc);
     // Lines as "  12,345,678 (12.34%)  file:solar_fx_update_fixed [binary]" (a clone of the
-    // function would add a suffix such as .constprop.0).
+    // function would add a suffix such as .constprop.0). --threshold=100 lists every function,
+    // however small its share of the program's total (a large frame's features can leave the
+    // learners' calls under the default's 1 %).
     const std::regex line(
-        R"(^\s*([\d,]+)\s+\([^)]*\)\s+(?!=>).*:solar_fx_([a-z]+_[a-z]+)(\.\w+)*\s)");
+        R"(^\s*([\d,]+)\s+\([^)]*\)\s+(?!=>).*:solar_fx_([a-z]+_[a-z]+)(\.\w+)*(\s|$))");
     std::istringstream in(annotated);
     std::string l;
     while (std::getline(in, l)) {
@@ -349,7 +362,11 @@ nlohmann::json count_instructions(const std::vector<KeptFrame>& frames, const st
         if (!std::regex_search(l, m, line)) continue;
         std::string digits = m[1];
         digits.erase(std::remove(digits.begin(), digits.end(), ','), digits.end());
-        j[m[2].str()] = std::stod(digits) / static_cast<double>(frames.size());
+        // A function inlining other files' code is listed once per file; the line with its
+        // whole inclusive cost is the largest.
+        const double per_call = std::stod(digits) / static_cast<double>(frames.size());
+        const std::string name = m[2].str();
+        if (!j.contains(name) || j[name].get<double>() < per_call) j[name] = per_call;
     }
     for (const char* k : {"features_float", "features_fixed", "predict_float", "predict_fixed",
                           "update_float", "update_fixed"})
@@ -366,8 +383,9 @@ std::optional<nlohmann::json> run_fixed_drive(const std::string& scenario, const
                                               double teach_s) {
     const auto exe = self_dir() / "solar-drive-fixed";
     if (!std::filesystem::exists(exe)) return std::nullopt;
-    std::string cmd = fmt::format("'{}' --scenario '{}' --out '{}' --laps {} --teach-s {} --json",
-                                  exe.string(), scenario, out, laps, teach_s);
+    std::string cmd =
+        fmt::format("{} --scenario {} --out {} --laps {} --teach-s {} --json", quoted(exe.string()),
+                    quoted(scenario), quoted(out), laps, teach_s);
     if (seed) cmd += fmt::format(" --seed {}", *seed);
     cmd += " 2>/dev/null";
     int rc = 0;
@@ -449,9 +467,8 @@ int report(const Compare& c, const Source& src, const nlohmann::json& instr, con
         driving = fmt::format(
             "| driving: autonomy (%), interventions, mean offset (m) | {:.1f}, {}, {:.3f} | {} |\n",
             r.autonomy_pct, r.interventions, r.mean_abs_offset_m,
-            fd ? fmt::format("{:.1f}, {}, {:.3f}", (*fd)["autonomy_pct"].get<double>(),
-                             (*fd)["interventions"].get<int>(),
-                             (*fd)["mean_abs_offset_m"].get<double>())
+            fd ? fmt::format("{:.1f}, {}, {:.3f}", fd->value("autonomy_pct", 0.0),
+                             fd->value("interventions", -1), fd->value("mean_abs_offset_m", 0.0))
                : std::string("solar-drive-fixed did not run"));
     }
     const std::string md = fmt::format(

@@ -97,15 +97,23 @@ int main(int argc, char** argv) {
         std::printf("solar-drive: %s cannot open: driving without it\n",
                     g_cfg.watchdog_device.c_str());
     const drive::BootReport boot = loop.boot();
-    // A refused model says why (its own fault or its partner's) and where it was put aside.
-    std::array<char, 160> model{};
-    const learn::LoadError why =
-        boot.steer.error != learn::LoadError::kOk ? boot.steer.error : boot.throttle.error;
+    // A refused model says why (its own fault, its partner's, or its regressions' or
+    // familiarity's: a pair or nothing), what this build's learner is when that is the cause,
+    // and where the file was put aside.
+    std::array<char, 192> model{};
+    learn::LoadError why = learn::LoadError::kOk;
+    for (const learn::LoadError e :
+         {boot.steer.error, boot.throttle.error, boot.regression_error, boot.familiarity_error})
+        if (why == learn::LoadError::kOk) why = e;
     if (boot.steer.state == drive::ModelState::kRefused)
-        std::snprintf(model.data(), model.size(), "refused (%s, %s%s)",
-                      learn::to_string(why).data(),
-                      boot.steer.kept_name().empty() ? "not kept" : "kept as ",
-                      boot.steer.kept_name().data());
+        std::snprintf(
+            model.data(), model.size(), "refused (%s%s%s, %s%s)", learn::to_string(why).data(),
+            why == learn::LoadError::kScalarMismatch ? ": this build learns in " : "",
+            why == learn::LoadError::kScalarMismatch
+                ? learn::to_string(learn::scalar_format_of<drive::config::LearnerScalar>()).data()
+                : "",
+            boot.steer.kept_name().empty() ? "not kept" : "kept as ",
+            boot.steer.kept_name().data());
     else
         std::snprintf(model.data(), model.size(), "%s", drive::to_string(boot.steer.state).data());
     std::printf(

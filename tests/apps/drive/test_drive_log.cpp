@@ -90,7 +90,8 @@ TEST(DriveLog, FxcompareRunsTheFloatAndTheFixedLearnerOverALog) {
     EXPECT_EQ(j["lessons"].get<std::uint64_t>(), r.lessons);
     EXPECT_GE(j["views"].get<int>(), 14 * 30);
     EXPECT_GT(j["frames_compared"].get<int>(), 100);
-    // The strongest mode agrees on every view. The decoded steering differs by 0.004 spacings
+    // The strongest mode agreed on every view (measured; asserted at the 0.995). The
+    // decoded steering differs by 0.004 spacings
     // on average (measured); every difference over 0.1 spacings (5 of 442 views, at most 0.21)
     // came after the first one to ten lessons, so this short log's p99 is 0.13 (the 60 s
     // loop's is 0.005: ClosedLoop in tests/tools).

@@ -471,6 +471,12 @@ TEST(DriveLoop, AnOversizedModelIsRefusedAsAnotherScalarsOrAnotherSize) {
     EXPECT_EQ(oversized_reason<num::q16_16>(head), learn::LoadError::kScalarMismatch);
     EXPECT_EQ(oversized_reason<float>(head), learn::LoadError::kSizeMismatch);
     EXPECT_EQ(oversized_reason<num::q16_16>(head.first(30)), learn::LoadError::kSizeMismatch);
+    std::vector<std::byte> junk(head.begin(), head.end());
+    junk[0] = std::byte{'X'};
+    EXPECT_EQ(oversized_reason<num::q16_16>(junk), learn::LoadError::kBadMagic);
+    junk = {head.begin(), head.end()};
+    junk[4] = std::byte{99};  // a pair version from the future
+    EXPECT_EQ(oversized_reason<num::q16_16>(junk), learn::LoadError::kBadVersion);
 
     // On this (float) car: a float file with bytes after it is too large, not another scalar.
     {

@@ -48,9 +48,12 @@ TEST(StorageFile, WritesReadsRenamesRemoves) {
     EXPECT_EQ(out[39], std::byte{2});
     EXPECT_FALSE(std::filesystem::exists(dir.path / "model.bin.tmp"));
     std::vector<std::byte> small(10);
+    std::vector<std::byte> counting(40);
+    for (std::size_t i = 0; i < counting.size(); ++i) counting[i] = std::byte(i + 1);
+    ASSERT_EQ(s.write("model.bin", counting), hal::Status::kOk);
     EXPECT_EQ(s.read("model.bin", small, size), hal::Status::kOverflow);
     EXPECT_EQ(size, 40u);
-    EXPECT_EQ(small, blob(10, 2));  // the blob's head
+    EXPECT_TRUE(std::equal(small.begin(), small.end(), counting.begin()));  // the blob's head
     EXPECT_EQ(s.rename("model.bin", "model.bad-1"), hal::Status::kOk);
     EXPECT_EQ(s.read("model.bin", out, size), hal::Status::kNotFound);
     EXPECT_EQ(s.remove("model.bad-1"), hal::Status::kOk);

@@ -2,9 +2,11 @@
 // bounds against double.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <random>
+#include <tuple>
 
 #include "solar/numeric/math.hpp"
 
@@ -128,7 +130,7 @@ TEST(Fixed, WideProductsAndQuotientsMatchA128BitReference) {
         ASSERT_EQ(p.lo, static_cast<std::uint64_t>(ref));
         // Quotients of the wide product and of a 64-bit dividend, truncated and rounded, by
         // the dispatching division and by the shift-and-subtract one a 32-bit core runs.
-        const std::uint64_t dv = (rng() >> (rng() % 63)) | 1u;
+        const std::uint64_t dv = std::max<std::uint64_t>(1, rng() >> (rng() % 63));
         for (const fx::U128 n : {p, fx::U128{0, p.lo >> (rng() % 64)}})
             for (const bool round : {false, true}) {
                 const u128 nn = (static_cast<u128>(n.hi) << 64) | n.lo;
@@ -139,6 +141,17 @@ TEST(Fixed, WideProductsAndQuotientsMatchA128BitReference) {
                     ASSERT_EQ(q.lo, static_cast<std::uint64_t>(qr));
                 }
             }
+    }
+    // Ties round away (up, for magnitudes), in both divisions and on both sides of 64 bits.
+    for (const auto& [n, d, down] :
+         {std::tuple{fx::U128{0, 3}, std::uint64_t{2}, std::uint64_t{1}},
+          std::tuple{fx::U128{0, 5}, std::uint64_t{10}, std::uint64_t{0}},
+          std::tuple{fx::U128{1, 1}, std::uint64_t{2}, std::uint64_t{1} << 63}}) {
+        // n / d = down + 1/2 exactly: truncated it is down, rounded down + 1.
+        for (const fx::U128 q : {fx::div_u128(n, d, false), fx::div_u128_shift(n, d, false)})
+            EXPECT_TRUE(q.hi == 0 && q.lo == down);
+        for (const fx::U128 q : {fx::div_u128(n, d, true), fx::div_u128_shift(n, d, true)})
+            EXPECT_TRUE(q.hi == 0 && q.lo == down + 1);
     }
     // Mixed formats: q16_16 · uq2_14 is exact in q31_32; q31_32 / q16_16 rounds once.
     const q16_16 a{-3.14159};

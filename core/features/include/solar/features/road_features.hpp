@@ -33,9 +33,9 @@ struct ImageView {
     }
 };
 
-// A constant in scalar S (for float the float literal itself).
+// A literal in scalar S, converted when the program is compiled (for float the literal itself).
 template <num::Real S>
-[[nodiscard]] constexpr S k(float v) noexcept {
+[[nodiscard]] consteval S lit(float v) noexcept {
     return static_cast<S>(v);
 }
 
@@ -47,11 +47,11 @@ struct Rgb {
 template <num::Real S = float>
 [[nodiscard]] inline Rgb<S> rgb_from_yuv(std::type_identity_t<S> y, std::type_identity_t<S> u,
                                          std::type_identity_t<S> v) noexcept {
-    const S l = k<S>(1.164f) * (y - k<S>(16.f)), cu = u - k<S>(128.f), cv = v - k<S>(128.f);
-    const S lo = k<S>(0.f), hi = k<S>(255.f);
-    return {std::clamp(l + k<S>(1.596f) * cv, lo, hi),
-            std::clamp(l - k<S>(0.813f) * cv - k<S>(0.391f) * cu, lo, hi),
-            std::clamp(l + k<S>(2.018f) * cu, lo, hi)};
+    const S l = lit<S>(1.164f) * (y - lit<S>(16.f)), cu = u - lit<S>(128.f), cv = v - lit<S>(128.f);
+    const S lo = lit<S>(0.f), hi = lit<S>(255.f);
+    return {std::clamp(l + lit<S>(1.596f) * cv, lo, hi),
+            std::clamp(l - lit<S>(0.813f) * cv - lit<S>(0.391f) * cu, lo, hi),
+            std::clamp(l + lit<S>(2.018f) * cu, lo, hi)};
 }
 // Pixel x of a YUYV row as RGB: its own Y with the U and V its pair shares.
 template <num::Real S = float>
@@ -138,7 +138,7 @@ bool area_downsample_with(const ImageView& img, int top_row,
 template <int W, int H, num::Real S>
 bool area_downsample(const ImageView& img, int top_row, Grid<W, H, S>& out) noexcept {
     const auto luma = [](S r, S g, S b) {
-        return k<S>(0.299f) * r + k<S>(0.587f) * g + k<S>(0.114f) * b;
+        return lit<S>(0.299f) * r + lit<S>(0.587f) * g + lit<S>(0.114f) * b;
     };
     if (img.channels == 2)
         return area_downsample_with<W, H, 1, S>(img, top_row, {&out},
@@ -178,7 +178,7 @@ template <num::Real S = float>
     if (img.channels == 1) return S(row[x]);
     if (img.channels == 2) return S(row[2 * x]);
     const std::uint8_t* p = row + 3 * x;
-    return k<S>(0.299f) * S(p[0]) + k<S>(0.587f) * S(p[1]) + k<S>(0.114f) * S(p[2]);
+    return lit<S>(0.299f) * S(p[0]) + lit<S>(0.587f) * S(p[1]) + lit<S>(0.114f) * S(p[2]);
 }
 
 // Texture energy of each cell: the mean absolute luma gradient (forward differences across
@@ -200,7 +200,8 @@ bool area_texture(const ImageView& img, int top_row, Grid<W, H, S>& out) noexcep
                 v[1] = here;
             }))
         return false;
-    for (std::size_t i = 0; i < out.size(); ++i) out[i] = out[i] / (mean[i] + k<S>(kTextureFloor));
+    for (std::size_t i = 0; i < out.size(); ++i)
+        out[i] = out[i] / (mean[i] + lit<S>(kTextureFloor));
     return true;
 }
 
@@ -213,15 +214,16 @@ struct Chroma {
     static constexpr float kDark = 12.f;  // R + G + B below this: too dark to tell a colour
     [[nodiscard]] static Chroma of(S r, S g, S b) noexcept {
         const S sum = r + g + b;
-        if (!(sum >= k<S>(kDark))) return {};
-        return {(k<S>(2.f) * g - r - b) / sum, (r - b) / sum};
+        if (!(sum >= lit<S>(kDark))) return {};
+        return {(lit<S>(2.f) * g - r - b) / sum, (r - b) / sum};
     }
 };
 
 // The learner's view of one frame: every cell of a W x H grid coded in Pix channels (sparse,
 // 3 active per cell and plane), and a (W/2) x (H/2) thumbnail per thumbnail plane in 0..1 plus
 // a bias term for the local regressions. All in scalar S: float, or a fixed-point format
-// (q16_16: core/numeric/README.md) for a learner without floating point.
+// (q16_16: core/numeric/README.md). In fixed point every per-pixel and per-cell step is
+// integer; only the cells' spans (area_spans: W + H of them a frame) are worked out in double.
 // - Plane 0 is luma over 0..255. With NormaliseGain it is scaled to a mean of kGainMean
 //   first, so a brighter or darker scene (sun, cloud, exposure) gives the same features.
 // - With WithChroma two more planes follow: excess green and red-blue chromaticity (Chroma,
@@ -268,8 +270,8 @@ struct RoadFeatures {
     bool compute(const ImageView& img, int top_row) noexcept {
         using A = num::Wide<S>;  // sums over a row or the whole grid
         using Code = channels::Encoder<channels::Cos2Basis, channels::LinearLayout<S, Pix>>;
-        static constexpr Code kPixel{{k<S>(0.f), k<S>(255.f)}};
-        static constexpr Code kChromaCode{{k<S>(kChromaLo), k<S>(kChromaHi)}};
+        static constexpr Code kPixel{{lit<S>(0.f), lit<S>(255.f)}};
+        static constexpr Code kChromaCode{{lit<S>(kChromaLo), lit<S>(kChromaHi)}};
         input.clear();
         if (!downsample(img, top_row)) {
             input.valid = false;
@@ -284,8 +286,8 @@ struct RoadFeatures {
         if constexpr (NormaliseGain) {
             A sum{0};
             for (const S v : grid) sum += A(v);
-            const S gain = k<S>(kGainMean) / std::max(S{1}, S(sum / A(kCells)));
-            for (S& v : grid) v = std::min(k<S>(255.f), v * gain);
+            const S gain = lit<S>(kGainMean) / std::max(S{1}, S(sum / A(kCells)));
+            for (S& v : grid) v = std::min(lit<S>(255.f), v * gain);
         }
         for (int i = 0; i < kCells; ++i)
             input.add(kPixel.encode(grid[static_cast<std::size_t>(i)]), i * Pix);
@@ -297,22 +299,22 @@ struct RoadFeatures {
             }
         }
         if constexpr (WithTexture) {
-            static constexpr Code kTextureCode{{k<S>(0.f), k<S>(kTextureHi)}};
+            static constexpr Code kTextureCode{{lit<S>(0.f), lit<S>(kTextureHi)}};
             for (int i = 0; i < kCells; ++i)
                 input.add(kTextureCode.encode(
-                              std::min(texture[static_cast<std::size_t>(i)], k<S>(kTextureHi))),
+                              std::min(texture[static_cast<std::size_t>(i)], lit<S>(kTextureHi))),
                           (kTexturePlane * kCells + i) * Pix);
         }
         if constexpr (WithContrast) {
-            static constexpr Code kContrastCode{{-k<S>(kContrastRange), k<S>(kContrastRange)}};
+            static constexpr Code kContrastCode{{-lit<S>(kContrastRange), lit<S>(kContrastRange)}};
             for (int y = 0; y < H; ++y) {
                 A row_sum{0};
                 for (int x = 0; x < W; ++x) row_sum += A(grid[static_cast<std::size_t>(y * W + x)]);
                 const S row_mean = S(row_sum / A(W));
                 for (int x = 0; x < W; ++x) {
                     const auto i = static_cast<std::size_t>(y * W + x);
-                    contrast[i] =
-                        std::clamp(grid[i] - row_mean, -k<S>(kContrastRange), k<S>(kContrastRange));
+                    contrast[i] = std::clamp(grid[i] - row_mean, -lit<S>(kContrastRange),
+                                             lit<S>(kContrastRange));
                     input.add(kContrastCode.encode(contrast[i]),
                               (kContrastPlane * kCells + static_cast<int>(i)) * Pix);
                 }
@@ -321,11 +323,11 @@ struct RoadFeatures {
         // A grey camera has no chromaticity: its thumbnail is luma, else the regressions
         // would see a constant.
         if (!WithChroma || !colour(img))
-            thumbnail(grid, 0, [](S v) { return v / k<S>(255.f); });
+            thumbnail(grid, 0, [](S v) { return v / lit<S>(255.f); });
         else
             thumbnail(excess_green, 0, [](S v) {
-                return std::clamp((v - k<S>(kChromaLo)) / (k<S>(kChromaHi) - k<S>(kChromaLo)), S{0},
-                                  S{1});
+                return std::clamp((v - lit<S>(kChromaLo)) / (lit<S>(kChromaHi) - lit<S>(kChromaLo)),
+                                  S{0}, S{1});
             });
         thumb(kRegressors - 1) = S{1};
         return input.valid;
@@ -345,7 +347,8 @@ private:
                 for (std::size_t i = 0; i < grid.size(); ++i) {
                     const S rr = r[i], gg = g[i], bb = b[i];
                     const Chroma<S> c = Chroma<S>::of(rr, gg, bb);
-                    grid[i] = k<S>(0.299f) * rr + k<S>(0.587f) * gg + k<S>(0.114f) * bb;  // BT.601
+                    grid[i] =
+                        lit<S>(0.299f) * rr + lit<S>(0.587f) * gg + lit<S>(0.114f) * bb;  // BT.601
                     excess_green[i] = c.excess_green;
                     red_blue[i] = c.red_blue;
                 }
@@ -367,7 +370,7 @@ private:
                 };
                 const S m = at(2 * tx, 2 * ty) + at(2 * tx + 1, 2 * ty) + at(2 * tx, 2 * ty + 1) +
                             at(2 * tx + 1, 2 * ty + 1);
-                thumb(offset + ty * kThumbW + tx) = scale(m / k<S>(4.f));
+                thumb(offset + ty * kThumbW + tx) = scale(m / lit<S>(4.f));
             }
     }
 };

@@ -20,6 +20,7 @@ concept Real = std::floating_point<S> || is_fixed_v<S>;
 // it, at a finer resolution).
 template <Real S>
 struct WideOf {
+    static_assert(std::floating_point<S>, "name the wider format this fixed-point one sums in");
     using type = S;
 };
 template <>
