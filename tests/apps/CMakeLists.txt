@@ -39,17 +39,19 @@ if(SOLAR_BUILD_TOOLS AND SOLAR_BOARD STREQUAL "host_sim")
     SOURCES drive/test_session.cpp
     LIBS solar_drive_host_sim
     LABELS unit)
-  # The drive built with the fixed-point learner: its model files, and the allocation test again
-  # (68 s: label sim).
-  if(TARGET solar_drive_host_sim_fixed)
-    solar_add_gtest(NAME test_drive_fixed
-      SOURCES drive/test_drive_fixed.cpp
-      LIBS solar_drive_host_sim_fixed
-      LABELS unit)
+  # The drive built with the fixed-point learner: its model files (also under the sanitizers),
+  # and the allocation test again as fixed.DriveLoopAlloc.* (68 s: label sim; not in host-asan,
+  # where the float one runs).
+  solar_add_gtest(NAME test_drive_fixed
+    SOURCES drive/test_drive_fixed.cpp
+    LIBS solar_drive_host_sim_fixed
+    LABELS unit)
+  if(NOT SOLAR_SANITIZE)
     solar_add_gtest(NAME test_drive_alloc_fixed
       SOURCES drive/test_drive_alloc.cpp
       LIBS solar_drive_host_sim_fixed solar_test_support
-      LABELS sim)
+      LABELS sim
+      PREFIX fixed.)
     add_dependencies(test_drive_alloc_fixed photos)
   endif()
   solar_add_gtest(NAME test_drive_closed_loop

@@ -178,7 +178,11 @@ grep -q "model refused (scalar_mismatch: this build learns in fixed q16_16" /tmp
 check fixed-refuses-float-model $? "$(grep 'solar-drive: model' /tmp/fixed.log)"
 fixed_lessons=$(grep -o '[0-9]* lessons' /tmp/fixed.log | tail -1 | cut -d' ' -f1)
 [ "$fixed_rc" = 0 ] && [ "${fixed_lessons:-0}" -gt 30 ] && grep -q "final save written" /tmp/fixed.log
-check fixed-learns $? "exit $fixed_rc, $(grep 'stopped:' /tmp/fixed.log)"
+learned=$?
+# (Reported, not judged: loop-overrun failsafes, cause 4. Its teaching steps cost about three
+# times the float car's instructions, near this machine's 50 ms budget; see the README.)
+overruns=$(grep -c "failsafe cause 4" /tmp/fixed.log)
+check fixed-learns $learned "exit $fixed_rc, $(grep 'stopped:' /tmp/fixed.log); $overruns loop-overrun failsafes"
 # Booted again, the fixed build loads the model it saved. (The float run below refuses it in
 # turn, as scalar_mismatch, and starts empty: it only needs the gamepad.)
 solar-drive-fixed --config /etc/solar/car.toml > /tmp/fixed2.log 2>&1 3>&- &
@@ -186,6 +190,7 @@ drive=$!
 for i in $(seq 1 100); do grep -q "may arm\|REFUSES" /tmp/fixed2.log 2>/dev/null && break; sleep 0.2; done
 kill -TERM $drive
 wait $drive
+sed 's/^/SOLAR-TARGET: fixed2| /' /tmp/fixed2.log
 grep -q "solar-drive: model loaded" /tmp/fixed2.log
 check fixed-reloads $? "$(grep 'solar-drive: model' /tmp/fixed2.log)"
 
@@ -200,6 +205,8 @@ sleep 1
 kill -TERM $drive
 wait $drive
 sed 's/^/SOLAR-TARGET: unplug| /' /tmp/unplug.log
+grep -q "model refused (scalar_mismatch: this build learns in float32" /tmp/unplug.log
+check float-refuses-fixed-model $? "$(grep 'solar-drive: model' /tmp/unplug.log)"
 sed -n '/mode teach/,$p' /tmp/unplug.log | grep -q "failsafe cause 2"
 check gamepad-unplugged $? "$(grep 'failsafe' /tmp/unplug.log | head -1)"
 if [ $fail = 0 ]; then say "RESULT PASS"; else say "RESULT FAIL"; fi

@@ -4,11 +4,16 @@
 #include <gtest/gtest.h>
 
 #include <unistd.h>
+#include <array>
+#include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <functional>
 #include <memory>
 #include <optional>
+#include <span>
 #include <string>
+#include <vector>
 
 #include "session.hpp"
 #include "solar/host_sim/scenario.hpp"
@@ -29,6 +34,35 @@ inline std::string temp_dir(const std::string& tag) {
     std::filesystem::remove_all(p);
     std::filesystem::create_directories(p);
     return p.string();
+}
+
+// A model file as `learn::save_model` writes each part: the pair header, the steering and the
+// throttle learner (of any scalar: another build's file), and the regressions and familiarity
+// left zero (a file refused for its learners' scalar or size is refused before they are read).
+// Written to DIR/drive.model; returns its bytes.
+template <class Steer, class Throttle>
+std::vector<std::byte> write_pair_file(const std::string& dir, const Steer& steer,
+                                       const Throttle& throttle) {
+    const std::size_t ns =
+        learn::model_bytes<Steer::kInputs, Steer::kOutputs, typename Steer::Scalar>();
+    const std::size_t nt =
+        learn::model_bytes<Throttle::kInputs, Throttle::kOutputs, typename Throttle::Scalar>();
+    const std::array<std::uint32_t, 4> parts{static_cast<std::uint32_t>(ns),
+                                             static_cast<std::uint32_t>(nt),
+                                             static_cast<std::uint32_t>(Brain::kRegressionBytes),
+                                             static_cast<std::uint32_t>(Brain::kFamiliarityBytes)};
+    std::vector<std::byte> file(kPairHeaderBytes + ns + nt + parts[2] + parts[3]);
+    std::memcpy(file.data(), kPairMagic.data(), 4);
+    const std::uint16_t version = kPairVersion;
+    std::memcpy(file.data() + 4, &version, 2);
+    std::memcpy(file.data() + 8, parts.data(), 16);
+    const std::span<std::byte> body = std::span(file).subspan(kPairHeaderBytes);
+    EXPECT_EQ(learn::save_model(steer, body), ns);
+    EXPECT_EQ(learn::save_model(throttle, body.subspan(ns)), nt);
+    std::ofstream(dir + "/drive.model", std::ios::binary)
+        .write(reinterpret_cast<const char*>(file.data()),
+               static_cast<std::streamsize>(file.size()));
+    return file;
 }
 
 struct Car {

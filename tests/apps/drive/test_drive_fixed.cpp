@@ -33,28 +33,10 @@ TEST(FixedDrive, AFloatCarsModelIsRefusedAsAnotherScalarsAndTheCarLearnsItsOwn) 
     // A float car's model file: the pair header, its float steering and throttle models, and
     // its regressions and familiarity (left zero here: the size is refused first). It is twice
     // this build's whole model buffer.
-    constexpr std::size_t kSteer =
-        learn::model_bytes<config::kInputs, config::kSteerChannels, float>();
-    constexpr std::size_t kThrottle =
-        learn::model_bytes<config::kInputs, config::kThrottleChannels, float>();
-    const std::array<std::uint32_t, 4> parts{static_cast<std::uint32_t>(kSteer),
-                                             static_cast<std::uint32_t>(kThrottle),
-                                             static_cast<std::uint32_t>(Brain::kRegressionBytes),
-                                             static_cast<std::uint32_t>(Brain::kFamiliarityBytes)};
-    std::vector<std::byte> file(kPairHeaderBytes + kSteer + kThrottle + parts[2] + parts[3]);
-    ASSERT_GT(file.size(), Brain::kBufferBytes);
-    std::memcpy(file.data(), kPairMagic.data(), 4);
-    const std::uint16_t version = kPairVersion;
-    std::memcpy(file.data() + 4, &version, 2);
-    std::memcpy(file.data() + 8, parts.data(), 16);
     ASSERT_TRUE(g_float_steer.reset(config::learner_params()));
     ASSERT_TRUE(g_float_throttle.reset(config::throttle_params()));
-    const std::span<std::byte> body = std::span(file).subspan(kPairHeaderBytes);
-    ASSERT_EQ(learn::save_model(g_float_steer, body), kSteer);
-    ASSERT_EQ(learn::save_model(g_float_throttle, body.subspan(kSteer)), kThrottle);
-    std::ofstream(dir + "/drive.model", std::ios::binary)
-        .write(reinterpret_cast<const char*>(file.data()),
-               static_cast<std::streamsize>(file.size()));
+    const std::vector<std::byte> file = write_pair_file(dir, g_float_steer, g_float_throttle);
+    ASSERT_GT(file.size(), Brain::kBufferBytes);
 
     std::uint64_t samples = 0;
     {

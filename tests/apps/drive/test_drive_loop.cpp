@@ -2,6 +2,7 @@
 // times, override, CAN input checking, telemetry, and model persistence with quarantine.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -488,6 +489,31 @@ TEST(DriveLoop, AnOversizedModelIsRefusedAsAnotherScalarsOrAnotherSize) {
     EXPECT_EQ(car.boot.steer.error, learn::LoadError::kSizeMismatch);
     EXPECT_EQ(car.boot.steer.kept_name(), "drive.model.rejected-1");
     EXPECT_TRUE(std::filesystem::exists(dir + "/drive.model.rejected-1"));
+}
+
+// A fixed-point car's model file (solar-drive-fixed's: q16_16 learners, float regressions) on
+// this float car: refused as another scalar's, kept aside, the car starts empty.
+using FixedSteer = learn::QHebb<config::kInputs, config::kSteerChannels, num::q16_16>;
+using FixedThrottle = learn::QHebb<config::kInputs, config::kThrottleChannels, num::q16_16>;
+FixedSteer g_fixed_steer;  // static storage: they are large
+FixedThrottle g_fixed_throttle;
+
+TEST(DriveLoop, AFixedPointCarsModelIsRefusedAsAnotherScalars) {
+    const std::string dir = temp_dir("fixedfile");
+    learn::Params p = config::learner_params(), t = config::throttle_params();
+    p.renormalise_below = t.renormalise_below = FixedSteer::default_params().renormalise_below;
+    ASSERT_TRUE(g_fixed_steer.reset(p));
+    ASSERT_TRUE(g_fixed_throttle.reset(t));
+    const std::vector<std::byte> file = write_pair_file(dir, g_fixed_steer, g_fixed_throttle);
+    ASSERT_LT(file.size(), Brain::kBufferBytes);  // it fits: read whole, refused by its header
+
+    Car car("loop", 1e9, 120, {}, dir);
+    EXPECT_EQ(car.boot.steer.state, ModelState::kRefused);
+    EXPECT_EQ(car.boot.steer.error, learn::LoadError::kScalarMismatch);
+    EXPECT_EQ(car.boot.throttle.error, learn::LoadError::kScalarMismatch);
+    EXPECT_EQ(car.boot.steer.kept_name(), "drive.model.rejected-1");
+    EXPECT_EQ(std::filesystem::file_size(dir + "/drive.model.rejected-1"), file.size());
+    EXPECT_EQ(brain().steer.samples(), 0u);
 }
 
 TEST(DriveLoop, AfterARebootTheLocalRegressionsAreAsSaved) {
