@@ -13,6 +13,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -24,9 +25,9 @@
 #include <nlohmann/json.hpp>
 #include <numeric>
 #include <optional>
-#include <regex>
 #include <sstream>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "channels_cmd.hpp"
@@ -352,20 +353,31 @@ nlohmann::json count_instructions(const std::vector<KeptFrame>& frames, const st
     // Lines as "  12,345,678 (12.34%)  file:solar_fx_update_fixed [binary]" (a clone of the
     // function would add a suffix such as .constprop.0). --threshold=100 lists every function,
     // however small its share of the program's total (a large frame's features can leave the
-    // learners' calls under the default's 1 %).
-    const std::regex line(
-        R"(^\s*([\d,]+)\s+\([^)]*\)\s+(?!=>).*:solar_fx_([a-z]+_[a-z]+)(\.\w+)*(\s|$))");
+    // learners' calls under the default's 1 %). (Read by hand: GCC 12's std::regex does not
+    // compile warning-free under the sanitizers.)
     std::istringstream in(annotated);
     std::string l;
+    constexpr std::string_view kMark = ":solar_fx_";
     while (std::getline(in, l)) {
-        std::smatch m;
-        if (!std::regex_search(l, m, line)) continue;
-        std::string digits = m[1];
-        digits.erase(std::remove(digits.begin(), digits.end(), ','), digits.end());
+        const std::size_t first = l.find_first_not_of(' ');
+        const std::size_t at = l.find(kMark);
+        if (first == std::string::npos || at == std::string::npos ||
+            l.find("=>") != std::string::npos)
+            continue;
+        std::string digits;
+        std::size_t p = first;
+        for (; p < l.size() && (std::isdigit(static_cast<unsigned char>(l[p])) || l[p] == ','); ++p)
+            if (l[p] != ',') digits += l[p];
+        if (digits.empty() || p >= l.size() || l[p] != ' ') continue;
+        std::size_t end = at + kMark.size();
+        while (end < l.size() &&
+               (std::islower(static_cast<unsigned char>(l[end])) || l[end] == '_'))
+            ++end;
+        const std::string name = l.substr(at + kMark.size(), end - at - kMark.size());
+        if (end < l.size() && l[end] != '.' && l[end] != ' ') continue;  // another symbol
         // A function inlining other files' code is listed once per file; the line with its
         // whole inclusive cost is the largest.
         const double per_call = std::stod(digits) / static_cast<double>(frames.size());
-        const std::string name = m[2].str();
         if (!j.contains(name) || j[name].get<double>() < per_call) j[name] = per_call;
     }
     for (const char* k : {"features_float", "features_fixed", "predict_float", "predict_fixed",
