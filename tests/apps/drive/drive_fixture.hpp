@@ -28,11 +28,37 @@ inline Brain& brain() {
     return b;
 }
 
+// The folders temp_dir made, removed when the test program ends (a failed assertion too; only
+// a crash leaves them): drive logs and models are large, and a disk left full fails every later
+// test that writes.
+class TempDirs {
+public:
+    static TempDirs& instance() {
+        static TempDirs dirs;
+        return dirs;
+    }
+    void add(const std::filesystem::path& p) { paths_.push_back(p); }
+    TempDirs(const TempDirs&) = delete;
+    TempDirs& operator=(const TempDirs&) = delete;
+    ~TempDirs() {
+        for (const auto& p : paths_) {
+            std::error_code ec;
+            std::filesystem::remove_all(p, ec);
+        }
+    }
+
+private:
+    TempDirs() = default;
+    std::vector<std::filesystem::path> paths_;
+};
+
+// An empty folder under the system's temporary directory, named for the tag and the process.
 inline std::string temp_dir(const std::string& tag) {
     const auto p = std::filesystem::temp_directory_path() /
                    ("solar-drive-" + tag + "-" + std::to_string(::getpid()));
     std::filesystem::remove_all(p);
     std::filesystem::create_directories(p);
+    TempDirs::instance().add(p);
     return p.string();
 }
 

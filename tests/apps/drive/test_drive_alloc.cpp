@@ -51,7 +51,8 @@ void no_allocation_over_ten_thousand_steps(const std::string& scenario) {
         solar::test::AllocationScope scope;
         Eigen::internal::set_is_malloc_allowed(false);
         const StepRecord r = car.loop->step();
-        if (r.have_frame && car.loop->frame()) rec.frame(*car.loop->frame());
+        // Every tenth frame: the writer's path is the same, in a tenth of the disk (55 MB).
+        if (r.have_frame && car.loop->frame() && i % 10 == 0) rec.frame(*car.loop->frame());
         rec.step(r);
         for (const hal::CanFrame& f : car.loop->can_received()) rec.can(f, false);
         for (const hal::CanFrame& f : car.loop->can_sent()) rec.can(f, true);
