@@ -1,11 +1,15 @@
 // solar-bench-drive: time per drive-loop step at the drive configuration (apps/drive/
 // config.hpp): features, prediction (steering + throttle + regression + self-assessment),
-// a lesson, and the whole step on host_sim (which includes rendering the frame).
+// a lesson and its parts, the bandwidth each learner's update and the steering prediction
+// reach against STREAM's copy and triad (tools/bench/roofline.hpp), and the whole step on
+// host_sim (which includes rendering the frame).
 #include <benchmark/benchmark.h>
 
+#include <chrono>
 #include <memory>
 
 #include "drive/drive_loop.hpp"
+#include "roofline.hpp"
 #include "solar/host_sim/board.hpp"
 #include "solar/host_sim/scenario.hpp"
 
@@ -93,6 +97,69 @@ void BM_Lesson(benchmark::State& state) {
     }
 }
 BENCHMARK(BM_Lesson);
+
+// Bandwidth figures of a hot path timed by `run` (the loop over the benchmark's state): the
+// bytes it touches per call, what it achieves, and STREAM's copy and triad over the same
+// working set (the learner's size), measured in the same run; the ratio is achieved / triad.
+template <class Run>
+void roofline(benchmark::State& state, const solar::bench::Traffic& traffic,
+              std::size_t working_set_bytes, Run run) {
+    const auto t0 = std::chrono::steady_clock::now();
+    run();
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double achieved = traffic.bytes() * static_cast<double>(state.iterations()) / s / 1e9;
+    const double triad = solar::bench::stream_gbps(solar::bench::Stream::kTriad, working_set_bytes);
+    state.counters["touched_bytes"] = traffic.bytes();
+    state.counters["achieved_GBps"] = achieved;
+    state.counters["copy_GBps"] =
+        solar::bench::stream_gbps(solar::bench::Stream::kCopy, working_set_bytes);
+    state.counters["triad_GBps"] = triad;
+    state.counters["bandwidth_ratio"] = achieved / triad;
+}
+
+// The lesson's parts: each learner's update (with its bandwidth) and the regression's training.
+template <class Learner, class Layout>
+void update_bench(benchmark::State& state, Learner& learner, Layout layout, float y) {
+    static Taught t;
+    const solar::channels::Encoder<solar::channels::Cos2Basis, Layout> enc(layout);
+    const auto u = solar::learn::output_from<float, Learner::kOutputs>(enc.encode(y));
+    const auto& v = g_brain.features.input;
+    roofline(state, solar::bench::qhebb_update_traffic<Learner::kOutputs, float>(v, u),
+             sizeof(Learner), [&] {
+                 for (auto _ : state) learner.update(v, u);
+             });
+}
+void BM_LessonSteer(benchmark::State& state) {
+    update_bench(state, g_brain.steer, cfg::SteerLayout(-1.f, 1.f), 0.1f);
+}
+BENCHMARK(BM_LessonSteer);
+void BM_LessonThrottle(benchmark::State& state) {
+    update_bench(state, g_brain.throttle, cfg::ThrottleLayout(0.f, 1.f), 0.5f);
+}
+BENCHMARK(BM_LessonThrottle);
+
+// The steering learner's prediction alone (KL weights against the current marginal).
+void BM_PredictSteer(benchmark::State& state) {
+    static Taught t;
+    const auto& v = g_brain.features.input;
+    solar::channels::Dense<float, cfg::kSteerChannels> u;
+    roofline(state, solar::bench::qhebb_predict_traffic<cfg::kSteerChannels, float>(v),
+             sizeof(cfg::SteerLearner), [&] {
+                 for (auto _ : state) {
+                     g_brain.steer.predict(v, u);
+                     benchmark::DoNotOptimize(u.data());
+                 }
+             });
+}
+BENCHMARK(BM_PredictSteer);
+void BM_LessonRegression(benchmark::State& state) {
+    static Taught t;
+    const solar::channels::Encoder<solar::channels::Cos2Basis, cfg::SteerLayout> enc(
+        cfg::SteerLayout(-1.f, 1.f));
+    const auto u = solar::learn::output_from<float, cfg::kSteerChannels>(enc.encode(0.1f));
+    for (auto _ : state) g_brain.regression.train(g_brain.features.thumb, 0.1f, u);
+}
+BENCHMARK(BM_LessonRegression);
 
 // The whole step on the simulated car: teaching (features + predict + lesson) or driving
 // (features + predict), plus host_sim's physics and rendering of the next frame.

@@ -94,6 +94,22 @@ struct Power {
                 return x > S{0} ? std::pow(x, inv_q) : S{0};
         }
     }
+    // root() of every element of a batch, as whole-array operations (the same values).
+    template <int N>
+    [[nodiscard]] Eigen::Array<S, N, 1> root_batch(const Eigen::Array<S, N, 1>& x) const noexcept {
+        switch (fast) {
+            case 1:
+                return x;
+            case 2:
+                return x.sqrt();
+            case 4:
+                return x.sqrt().sqrt();
+            case 8:
+                return x.sqrt().sqrt().sqrt();
+            default:
+                return x.unaryExpr([this](S v) { return root(v); });
+        }
+    }
     // The same in the learner's storage formats (all S here).
     [[nodiscard]] Pow pow_link(Link x) const noexcept { return pow(x); }
     [[nodiscard]] Pow pow_value(S x) const noexcept { return pow(x); }
@@ -197,6 +213,8 @@ class QHebb {
     static_assert(!kFixed || std::is_same_v<S, num::q16_16>,
                   "the fixed-point learner computes in q16_16 (Formats<q16_16>)");
     static constexpr std::size_t kElements = static_cast<std::size_t>(K) * M;
+    // Floating point keeps each root's r log r (fixed point recomputes Σ p log p exactly).
+    static constexpr bool kTracksTerms = !kFixed;
 
 public:
     static_assert(M >= 1 && K >= 3, "need at least one input and three output channels");
@@ -237,6 +255,7 @@ public:
         colsum_.fill(S{0});
         weight_.fill(p.weighting == Weighting::kNone ? S{1} : S{0});
         negentropy_.fill(S{0});
+        term_.fill(S{0});
         marginal_.fill(Acc{0});
         gram_.fill(Acc{0});
         s_ = Scale{1};
@@ -292,18 +311,10 @@ public:
         if (positive) return accumulate(v, a, params_.gamma_positive);
         if (!check(v, a)) return v.valid ? Result::kRejectedOutput : Result::kRejectedInput;
         const Scale g = num::div<Scale>(Scale(params_.gamma_negative), s_);
-        for (int e = 0; e < v.count; ++e) {
-            const int j = v.index[static_cast<std::size_t>(e)];
-            const S vj = v.value[static_cast<std::size_t>(e)];
-            for (int o = 0; o < a.count; ++o) {
-                const int k = a.index[static_cast<std::size_t>(o)];
-                const Pow dec =
-                    num::mul<Pow>(power_.pow_value(a.value[static_cast<std::size_t>(o)] * vj), g);
-                const Pow old = power_of(at(k, j));
-                set_element(k, j, old > dec ? old - dec : Pow{0});
-            }
-            refresh_column(j);
-        }
+        change_columns(v, a, [&](Pow old, S code, S vj) noexcept {
+            const Pow dec = num::mul<Pow>(power_.pow_value(code * vj), g);
+            return old > dec ? old - dec : Pow{0};
+        });
         return Result::kOk;
     }
 
@@ -552,40 +563,172 @@ private:
         if (rate <= 0) return Result::kOk;
         s_ *= Scale(1.0 - rate);
         const Scale inc = num::div<Scale>(Scale(rate), s_);
-        for (int e = 0; e < v.count; ++e) {
-            const int j = v.index[static_cast<std::size_t>(e)];
-            const S vj = v.value[static_cast<std::size_t>(e)];
-            for (int o = 0; o < u.count; ++o) {
-                const int k = u.index[static_cast<std::size_t>(o)];
-                const Pow x =
-                    num::mul<Pow>(power_.pow_value(u.value[static_cast<std::size_t>(o)] * vj), inc);
-                set_element(k, j, power_of(at(k, j)) + x);
-            }
-            refresh_column(j);
-        }
+        change_columns(v, u, [&](Pow old, S code, S vj) noexcept {
+            return old + num::mul<Pow>(power_.pow_value(code * vj), inc);
+        });
         ++samples_;
         if (s_ < Scale(params_.renormalise_below)) renormalise();
         return Result::kOk;
     }
 
-    // Writes D(k, j) and keeps roots, column sum, marginal and Gram matrix in step. O(K).
-    void set_element(int k, int j, Pow value) noexcept {
+    // The Gram matrix's change over one update, summed over the columns it touched and added
+    // once at its end (per element it would touch 2K entries). A column c changed by δ on the
+    // update's outputs k_o: c'c'ᵀ - ccᵀ = δc'ᵀ + cδᵀ, so row k_o gains P(o, ·) = Σ δ_o c' and
+    // column k_o gains P(o, ·) - Σ δ_o δ (δ is zero off the outputs). Exact in fixed point
+    // (the same sums in another order); float rounds them once per update instead of per
+    // element, and renormalise() recomputes the matrix exactly.
+    template <class Out>
+    static constexpr int Capacity =
+        std::remove_cvref_t<Out>::kCapacity < K ? std::remove_cvref_t<Out>::kCapacity : K;
+    // N: the most outputs an update has (its code's capacity), so P and R stay small.
+    template <int N>
+    struct GramDelta {
+        std::array<Diff, static_cast<std::size_t>(N)> delta{};  // of the current column, per o
+        std::array<Acc, static_cast<std::size_t>(N) * K> p{};   // P(o, l)
+        std::array<Acc, static_cast<std::size_t>(N) * N> r{};   // R(o, o') = Σ δ_o δ_o'
+        std::array<int, static_cast<std::size_t>(N)> index{};
+        int n = 0;
+
+        template <class Out>
+        explicit GramDelta(const Out& u) noexcept : n(u.count < N ? u.count : N) {
+            for (int o = 0; o < n; ++o)
+                index[static_cast<std::size_t>(o)] = u.index[static_cast<std::size_t>(o)];
+        }
+        // After column col's outputs changed by delta.
+        void add_column(const Link* col) noexcept {
+            for (int o = 0; o < n; ++o) {
+                const Diff d = delta[static_cast<std::size_t>(o)];
+                if (d == Diff{0}) continue;
+                Acc* row = &p[static_cast<std::size_t>(o * K)];
+                if constexpr (kFixed) {
+                    for (int l = 0; l < K; ++l) row[l] += num::mul<Acc>(d, col[l]);
+                } else {  // whole-array: the compiler would keep this loop scalar
+                    Eigen::Map<Eigen::Array<Acc, K, 1>>(row) +=
+                        d * Eigen::Map<const Eigen::Array<Link, K, 1>>(col);
+                }
+                for (int o2 = 0; o2 < n; ++o2)
+                    r[static_cast<std::size_t>(o * N + o2)] +=
+                        num::mul<Acc>(d, delta[static_cast<std::size_t>(o2)]);
+            }
+        }
+        void apply(std::array<Acc, static_cast<std::size_t>(K) * K>& gram) const noexcept {
+            for (int o = 0; o < n; ++o) {
+                const int k = index[static_cast<std::size_t>(o)];
+                const Acc* row = &p[static_cast<std::size_t>(o * K)];
+                for (int l = 0; l < K; ++l) {
+                    gram[static_cast<std::size_t>(k * K + l)] += row[l];
+                    gram[static_cast<std::size_t>(l * K + k)] += row[l];
+                }
+                for (int o2 = 0; o2 < n; ++o2)
+                    gram[static_cast<std::size_t>(index[static_cast<std::size_t>(o2)] * K + k)] -=
+                        r[static_cast<std::size_t>(o * N + o2)];
+            }
+        }
+    };
+
+    // D(k, j) = next(D(k, j), u_k, v_j) for every active input j and output k of code u, and
+    // every cache in step: roots, marginal, column sums and statistics, the Gram matrix.
+    template <class In, class Out, class Next>
+    void change_columns(const In& v, const Out& u, Next next) noexcept {
+        GramDelta<Capacity<Out>> gd(u);
+        if constexpr (kTracksTerms) {
+            change_columns_batched(v, u, next, gd);
+        } else {
+            for (int e = 0; e < v.count; ++e) {
+                const int j = v.index[static_cast<std::size_t>(e)];
+                const S vj = v.value[static_cast<std::size_t>(e)];
+                for (int o = 0; o < gd.n; ++o) {
+                    const int k = u.index[static_cast<std::size_t>(o)];
+                    gd.delta[static_cast<std::size_t>(o)] = set_element(
+                        k, j,
+                        next(power_of(at(k, j)), S(u.value[static_cast<std::size_t>(o)]), vj));
+                }
+                gd.add_column(&root_[at(0, j)]);
+                refresh_column(j);
+            }
+        }
+        gd.apply(gram_);
+    }
+
+    // Floating point, a batch of columns at a time, so that the roots, their r log r terms and
+    // the columns' log Σ r are whole-array (vectorised) operations: the elements a batch
+    // changes (n outputs in each of up to kColumnBatch columns) padded with ones (root 1, log 0).
+    static constexpr int kElementBatch = 96, kColumnBatch = 32;
+    template <int N>
+    using Batch = Eigen::Array<S, N, 1>;
+
+    // r log r, elementwise (0 where r = 0).
+    template <int N>
+    [[nodiscard]] static Batch<N> rlogr(const Batch<N>& r) noexcept {
+        return r * r.max(std::numeric_limits<S>::min()).log();
+    }
+
+    template <class In, class Out, class Next, int N>
+    void change_columns_batched(const In& v, const Out& u, Next& next, GramDelta<N>& gd) noexcept {
+        static_assert(N <= kElementBatch, "an update's outputs must fit one batch");
+        const int n = gd.n;
+        if (n == 0) return;
+        const bool divergence = params_.weighting == Weighting::kDivergence;
+        const int per = std::min(kColumnBatch, kElementBatch / n);  // columns per batch
+        for (int e0 = 0; e0 < v.count; e0 += per) {
+            const int e1 = std::min(v.count, e0 + per);
+            Batch<kElementBatch> fresh = Batch<kElementBatch>::Ones();
+            for (int e = e0, b = 0; e < e1; ++e) {
+                const int j = v.index[static_cast<std::size_t>(e)];
+                const S vj = v.value[static_cast<std::size_t>(e)];
+                for (int o = 0; o < n; ++o, ++b) {
+                    const std::size_t i = at(u.index[static_cast<std::size_t>(o)], j);
+                    d_[i] = next(d_[i], S(u.value[static_cast<std::size_t>(o)]), vj);
+                    fresh(b) = d_[i];
+                }
+            }
+            const Batch<kElementBatch> roots = power_.root_batch(fresh);
+            Batch<kElementBatch> terms = Batch<kElementBatch>::Zero();
+            if (divergence) terms = rlogr(roots);
+            Batch<kColumnBatch> sums = Batch<kColumnBatch>::Ones();
+            Batch<kColumnBatch> tsums = Batch<kColumnBatch>::Zero();
+            for (int e = e0, b = 0; e < e1; ++e) {
+                const int j = v.index[static_cast<std::size_t>(e)];
+                Link* col = &root_[at(0, j)];
+                for (int o = 0; o < n; ++o, ++b) {
+                    const int k = u.index[static_cast<std::size_t>(o)];
+                    const S delta = roots(b) - col[k];
+                    col[k] = roots(b);
+                    if (divergence) term_[at(k, j)] = terms(b);
+                    marginal_[static_cast<std::size_t>(k)] += delta;
+                    gd.delta[static_cast<std::size_t>(o)] = delta;
+                }
+                gd.add_column(col);
+                if (divergence) {
+                    const S cs = Eigen::Map<const Batch<K>>(col).sum();
+                    colsum_[static_cast<std::size_t>(j)] = cs;
+                    if (cs > S{0}) {
+                        sums(e - e0) = cs;
+                        tsums(e - e0) = Eigen::Map<const Batch<K>>(&term_[at(0, j)]).sum();
+                    }
+                } else {
+                    refresh_column(j);
+                }
+            }
+            if (!divergence) continue;
+            // Σ p log p = (Σ r log r) / Σ r - log Σ r (≤ 0; rounding clamped).
+            const Batch<kColumnBatch> h = (tsums / sums - sums.log()).min(S{0});
+            for (int e = e0; e < e1; ++e)
+                negentropy_[static_cast<std::size_t>(v.index[static_cast<std::size_t>(e)])] =
+                    h(e - e0);
+        }
+    }
+
+    // Writes D(k, j) and keeps its root and the marginal in step; returns the root's change
+    // (the Gram matrix takes it through GramDelta).
+    Diff set_element(int k, int j, Pow value) noexcept {
         const std::size_t i = at(k, j);
-        const Link old_root = root_[i];
         const Link new_root = power_.root_link(value);
-        const Diff delta = Diff(new_root) - Diff(old_root);
+        const Diff delta = Diff(new_root) - Diff(root_[i]);
         if constexpr (F::kKeepsPower) d_[i] = value;
         root_[i] = new_root;
         marginal_[static_cast<std::size_t>(k)] += Acc(delta);
-        const Link* col = &root_[at(0, j)];
-        for (int l = 0; l < K; ++l) {
-            if (l == k) continue;
-            const Acc g = num::mul<Acc>(delta, col[l]);
-            gram_[static_cast<std::size_t>(k * K + l)] += g;
-            gram_[static_cast<std::size_t>(l * K + k)] += g;
-        }
-        gram_[static_cast<std::size_t>(k * K + k)] +=
-            num::mul<Acc>(new_root, new_root) - num::mul<Acc>(old_root, old_root);
+        return delta;
     }
 
     // After column j changed: its sum exactly (an increment per element would drift), and its
@@ -612,11 +755,18 @@ private:
             weight_[static_cast<std::size_t>(j)] = w;
         } else if (params_.weighting == Weighting::kDivergence) {
             S h{0};
-            if (cs > S{0})
+            if constexpr (kTracksTerms) {
+                // Σ p log p = (Σ r log r) / Σ r - log Σ r, from the kept terms: one logarithm
+                // per column instead of K.
+                if (cs > S{0})
+                    h = Eigen::Map<const Batch<K>>(&term_[at(0, j)]).sum() / cs - num::log(cs);
+                if (h > S{0}) h = S{0};  // rounding; Σ p log p ≤ 0
+            } else if (cs > S{0}) {
                 for (int k = 0; k < K; ++k) {
                     const S p = S(col[k]) / cs;
                     if (p > S{0}) h += p * num::log(p);
                 }
+            }
             negentropy_[static_cast<std::size_t>(j)] = h;
         }
     }
@@ -635,16 +785,30 @@ private:
         ++renormalisations_;
     }
 
+    // terms[i] = r log r of roots[i] for n elements, kElementBatch at a time.
+    static void refresh_terms(const Link* roots, S* terms, std::size_t n) noexcept {
+        constexpr auto kB = static_cast<std::size_t>(kElementBatch);
+        for (std::size_t i0 = 0; i0 < n; i0 += kB) {
+            const std::size_t m = std::min(n - i0, kB);
+            Batch<kElementBatch> r = Batch<kElementBatch>::Ones();
+            for (std::size_t i = 0; i < m; ++i) r(static_cast<Eigen::Index>(i)) = roots[i0 + i];
+            const Batch<kElementBatch> t = rlogr(r);
+            for (std::size_t i = 0; i < m; ++i) terms[i0 + i] = t(static_cast<Eigen::Index>(i));
+        }
+    }
+
     // Recomputes every cache from D (after loading a model, and at each renormalisation).
     void rebuild() noexcept {
+        if constexpr (F::kKeepsPower)
+            for (std::size_t i = 0; i < kElements; ++i) root_[i] = power_.root(d_[i]);
+        if constexpr (kTracksTerms)
+            if (params_.weighting == Weighting::kDivergence)
+                refresh_terms(root_.data(), term_.data(), kElements);
         marginal_.fill(Acc{0});
         gram_.fill(Acc{0});
         for (int j = 0; j < M; ++j) {
-            Link* col = &root_[at(0, j)];
-            for (int k = 0; k < K; ++k) {
-                if constexpr (F::kKeepsPower) col[k] = power_.root(d_[at(k, j)]);
-                marginal_[static_cast<std::size_t>(k)] += Acc(col[k]);
-            }
+            const Link* col = &root_[at(0, j)];
+            for (int k = 0; k < K; ++k) marginal_[static_cast<std::size_t>(k)] += Acc(col[k]);
             for (int k = 0; k < K; ++k) {
                 if (col[k] == Link{0}) continue;
                 for (int l = k; l < K; ++l)
@@ -665,6 +829,9 @@ private:
     std::array<S, static_cast<std::size_t>(M)> colsum_{};
     std::array<S, static_cast<std::size_t>(M)> weight_{};      // 1, or κ^p (coherence)
     std::array<S, static_cast<std::size_t>(M)> negentropy_{};  // Σ p log p (divergence)
+    // r log r of each root (floating point, divergence weighting): a column's Σ p log p
+    // from them takes one logarithm, not K.
+    std::array<S, kTracksTerms ? kElements : 0> term_{};
     std::array<Acc, static_cast<std::size_t>(K)> marginal_{};
     std::array<Acc, static_cast<std::size_t>(K) * K> gram_{};
     Scale s_{1};
