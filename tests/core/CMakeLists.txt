@@ -33,6 +33,6 @@ if(SOLAR_BUILD_TOOLS)
 endif()
 
 solar_add_gtest(NAME test_numeric
-  SOURCES numeric/test_fixed.cpp
+  SOURCES numeric/test_fixed.cpp numeric/test_math.cpp
   LIBS solar::numeric
   LABELS unit)

@@ -192,8 +192,12 @@ struct Power<num::q16_16> {
 // Inputs M, output channels K (compile time), scalar S. The linkage C = (s·D)^(1/q) is kept
 // as D and a lazy scale s; the q-th roots of D, the column sums and per-column statistics
 // (coherence weight, Σ p log p) are cached and recomputed for the columns an update touched;
-// the output marginal and Gram matrix are updated incrementally and recomputed exactly at
-// every renormalisation (float increments drift otherwise). Divergence weights are computed at
+// the output marginal and Gram matrix are updated incrementally (the Gram matrix once per
+// update, from the sums of its columns' changes) and recomputed exactly at every
+// renormalisation (float increments drift otherwise). In floating point each root also keeps
+// its r log r, so a column's Σ p log p = Σ r log r / Σ r - log Σ r costs one logarithm, and an
+// update works through its columns in batches whose roots and logarithms are whole-array
+// (vectorised) operations. Divergence weights are computed at
 // predict time against the current marginal, so they never go stale. Large: construct it in
 // static storage or as a member of a statically allocated object, never on the stack.
 // In fixed point (S = q16_16) only the roots are stored, in 16 bits (Formats above): D is their
@@ -433,7 +437,8 @@ public:
         return S(weight_of(j, log_marginal(), params_.divergence_power));
     }
 
-    // Bytes the linkage takes: D and its root (floating point), the root alone (fixed point).
+    // Bytes the linkage takes: D and its root (floating point), the root alone (fixed point);
+    // floating point also keeps each root's r log r (not counted here: sizeof tells it all).
     static constexpr std::size_t kLinkageBytes =
         (F::kKeepsPower ? kElements * sizeof(Pow) : 0) + kElements * sizeof(Link);
 
@@ -577,6 +582,10 @@ private:
     // column k_o gains P(o, ·) - Σ δ_o δ (δ is zero off the outputs). Exact in fixed point
     // (the same sums in another order); float rounds them once per update instead of per
     // element, and renormalise() recomputes the matrix exactly.
+    // Floating point reads columns in whole packets (4 floats): P's rows are padded to them,
+    // and the roots and terms end in kPad spare zeros for the last column's tail.
+    static constexpr int kRows = kFixed ? K : (K + 3) / 4 * 4;
+    static constexpr std::size_t kPad = static_cast<std::size_t>(kRows - K);
     template <class Out>
     static constexpr int Capacity =
         std::remove_cvref_t<Out>::kCapacity < K ? std::remove_cvref_t<Out>::kCapacity : K;
@@ -584,8 +593,8 @@ private:
     template <int N>
     struct GramDelta {
         std::array<Diff, static_cast<std::size_t>(N)> delta{};  // of the current column, per o
-        std::array<Acc, static_cast<std::size_t>(N) * K> p{};   // P(o, l)
-        std::array<Acc, static_cast<std::size_t>(N) * N> r{};   // R(o, o') = Σ δ_o δ_o'
+        alignas(16) std::array<Acc, static_cast<std::size_t>(N) * kRows> p{};  // P(o, l)
+        std::array<Acc, static_cast<std::size_t>(N) * N> r{};  // R(o, o') = Σ δ_o δ_o'
         std::array<int, static_cast<std::size_t>(N)> index{};
         int n = 0;
 
@@ -594,19 +603,22 @@ private:
             for (int o = 0; o < n; ++o)
                 index[static_cast<std::size_t>(o)] = u.index[static_cast<std::size_t>(o)];
         }
-        // After column col's outputs changed by delta.
+        // Column col, before its outputs change by delta (Used: their number if known at
+        // compile time, so that the loops unroll; 0: n).
+        template <int Used = 0>
         void add_column(const Link* col) noexcept {
-            for (int o = 0; o < n; ++o) {
+            const int count = Used > 0 ? Used : n;
+            for (int o = 0; o < count; ++o) {
                 const Diff d = delta[static_cast<std::size_t>(o)];
                 if (d == Diff{0}) continue;
-                Acc* row = &p[static_cast<std::size_t>(o * K)];
+                Acc* row = &p[static_cast<std::size_t>(o * kRows)];
                 if constexpr (kFixed) {
                     for (int l = 0; l < K; ++l) row[l] += num::mul<Acc>(d, col[l]);
-                } else {  // whole-array: the compiler would keep this loop scalar
-                    Eigen::Map<Eigen::Array<Acc, K, 1>>(row) +=
-                        d * Eigen::Map<const Eigen::Array<Link, K, 1>>(col);
+                } else {  // whole packets (the column's tail reads past it, into the padding)
+                    Eigen::Map<Eigen::Array<Acc, kRows, 1>, Eigen::Aligned16>(row) +=
+                        d * Eigen::Map<const Eigen::Array<Link, kRows, 1>>(col);
                 }
-                for (int o2 = 0; o2 < n; ++o2)
+                for (int o2 = 0; o2 < count; ++o2)
                     r[static_cast<std::size_t>(o * N + o2)] +=
                         num::mul<Acc>(d, delta[static_cast<std::size_t>(o2)]);
             }
@@ -614,13 +626,13 @@ private:
         void apply(std::array<Acc, static_cast<std::size_t>(K) * K>& gram) const noexcept {
             for (int o = 0; o < n; ++o) {
                 const int k = index[static_cast<std::size_t>(o)];
-                const Acc* row = &p[static_cast<std::size_t>(o * K)];
+                const Acc* row = &p[static_cast<std::size_t>(o * kRows)];
                 for (int l = 0; l < K; ++l) {
                     gram[static_cast<std::size_t>(k * K + l)] += row[l];
                     gram[static_cast<std::size_t>(l * K + k)] += row[l];
                 }
                 for (int o2 = 0; o2 < n; ++o2)
-                    gram[static_cast<std::size_t>(index[static_cast<std::size_t>(o2)] * K + k)] -=
+                    gram[static_cast<std::size_t>(k * K + index[static_cast<std::size_t>(o2)])] +=
                         r[static_cast<std::size_t>(o * N + o2)];
             }
         }
@@ -637,13 +649,21 @@ private:
             for (int e = 0; e < v.count; ++e) {
                 const int j = v.index[static_cast<std::size_t>(e)];
                 const S vj = v.value[static_cast<std::size_t>(e)];
+                std::array<Link, static_cast<std::size_t>(Capacity<Out>)> fresh{};
                 for (int o = 0; o < gd.n; ++o) {
-                    const int k = u.index[static_cast<std::size_t>(o)];
-                    gd.delta[static_cast<std::size_t>(o)] = set_element(
-                        k, j,
-                        next(power_of(at(k, j)), S(u.value[static_cast<std::size_t>(o)]), vj));
+                    const std::size_t i = at(u.index[static_cast<std::size_t>(o)], j);
+                    fresh[static_cast<std::size_t>(o)] = power_.root_link(
+                        next(power_of(i), S(u.value[static_cast<std::size_t>(o)]), vj));
+                    gd.delta[static_cast<std::size_t>(o)] =
+                        Diff(fresh[static_cast<std::size_t>(o)]) - Diff(root_[i]);
                 }
                 gd.add_column(&root_[at(0, j)]);
+                for (int o = 0; o < gd.n; ++o) {
+                    const int k = u.index[static_cast<std::size_t>(o)];
+                    root_[at(k, j)] = fresh[static_cast<std::size_t>(o)];
+                    marginal_[static_cast<std::size_t>(k)] +=
+                        Acc(gd.delta[static_cast<std::size_t>(o)]);
+                }
                 refresh_column(j);
             }
         }
@@ -657,16 +677,34 @@ private:
     template <int N>
     using Batch = Eigen::Array<S, N, 1>;
 
-    // r log r, elementwise (0 where r = 0).
+    // Σ of a column's K values, read as whole packets (what lies past it is masked out).
+    [[nodiscard]] S column_sum(const S* col) const noexcept {
+        return (Eigen::Map<const Batch<kRows>>(col) *
+                Eigen::Map<const Batch<kRows>, Eigen::Aligned16>(column_mask_.data()))
+            .sum();
+    }
+
+    // r log r, elementwise (0 where r = 0), by num::log_series: a loop the compiler vectorises.
     template <int N>
     [[nodiscard]] static Batch<N> rlogr(const Batch<N>& r) noexcept {
-        return r * r.max(std::numeric_limits<S>::min()).log();
+        Batch<N> t;
+        constexpr S kTiny = std::numeric_limits<S>::min();  // double's log 0 would be -inf
+        for (int i = 0; i < N; ++i) t(i) = r(i) * num::log_series(std::max(r(i), kTiny));
+        return t;
     }
 
     template <class In, class Out, class Next, int N>
     void change_columns_batched(const In& v, const Out& u, Next& next, GramDelta<N>& gd) noexcept {
+        if constexpr (N >= 3)
+            if (gd.n == 3) return change_columns_batched_of<3>(v, u, next, gd);  // a cos² code
+        change_columns_batched_of<0>(v, u, next, gd);
+    }
+    // Used: the number of outputs if known at compile time (the loops over them unroll), or 0.
+    template <int Used, class In, class Out, class Next, int N>
+    void change_columns_batched_of(const In& v, const Out& u, Next& next,
+                                   GramDelta<N>& gd) noexcept {
         static_assert(N <= kElementBatch, "an update's outputs must fit one batch");
-        const int n = gd.n;
+        const int n = Used > 0 ? Used : gd.n;
         if (n == 0) return;
         const bool divergence = params_.weighting == Weighting::kDivergence;
         const int per = std::min(kColumnBatch, kElementBatch / n);  // columns per batch
@@ -687,48 +725,46 @@ private:
             if (divergence) terms = rlogr(roots);
             Batch<kColumnBatch> sums = Batch<kColumnBatch>::Ones();
             Batch<kColumnBatch> tsums = Batch<kColumnBatch>::Zero();
-            for (int e = e0, b = 0; e < e1; ++e) {
+            for (int e = e0, b0 = 0; e < e1; ++e, b0 += n) {
                 const int j = v.index[static_cast<std::size_t>(e)];
                 Link* col = &root_[at(0, j)];
-                for (int o = 0; o < n; ++o, ++b) {
+                S* term = &term_[at(0, j)];
+                // Every read of the old column first: a whole-packet load of a column just
+                // written element by element would stall on the pending stores.
+                S dsum{0}, dterm{0};
+                for (int o = 0, b = b0; o < n; ++o, ++b) {
                     const int k = u.index[static_cast<std::size_t>(o)];
                     const S delta = roots(b) - col[k];
-                    col[k] = roots(b);
-                    if (divergence) term_[at(k, j)] = terms(b);
-                    marginal_[static_cast<std::size_t>(k)] += delta;
                     gd.delta[static_cast<std::size_t>(o)] = delta;
+                    dsum += delta;
+                    if (divergence) dterm += terms(b) - term[k];
                 }
-                gd.add_column(col);
-                if (divergence) {
-                    const S cs = Eigen::Map<const Batch<K>>(col).sum();
+                gd.template add_column<Used>(col);
+                const S cs = column_sum(col) + dsum;
+                if (divergence && cs > S{0}) {
+                    sums(e - e0) = cs;
+                    tsums(e - e0) = column_sum(term) + dterm;
+                }
+                for (int o = 0, b = b0; o < n; ++o, ++b) {
+                    const int k = u.index[static_cast<std::size_t>(o)];
+                    col[k] = roots(b);
+                    if (divergence) term[k] = terms(b);
+                    marginal_[static_cast<std::size_t>(k)] += gd.delta[static_cast<std::size_t>(o)];
+                }
+                if (divergence)
                     colsum_[static_cast<std::size_t>(j)] = cs;
-                    if (cs > S{0}) {
-                        sums(e - e0) = cs;
-                        tsums(e - e0) = Eigen::Map<const Batch<K>>(&term_[at(0, j)]).sum();
-                    }
-                } else {
+                else
                     refresh_column(j);
-                }
             }
             if (!divergence) continue;
             // Σ p log p = (Σ r log r) / Σ r - log Σ r (≤ 0; rounding clamped).
-            const Batch<kColumnBatch> h = (tsums / sums - sums.log()).min(S{0});
+            Batch<kColumnBatch> h;
+            for (int c = 0; c < kColumnBatch; ++c)
+                h(c) = std::min(S{0}, tsums(c) / sums(c) - num::log_series(sums(c)));
             for (int e = e0; e < e1; ++e)
                 negentropy_[static_cast<std::size_t>(v.index[static_cast<std::size_t>(e)])] =
                     h(e - e0);
         }
-    }
-
-    // Writes D(k, j) and keeps its root and the marginal in step; returns the root's change
-    // (the Gram matrix takes it through GramDelta).
-    Diff set_element(int k, int j, Pow value) noexcept {
-        const std::size_t i = at(k, j);
-        const Link new_root = power_.root_link(value);
-        const Diff delta = Diff(new_root) - Diff(root_[i]);
-        if constexpr (F::kKeepsPower) d_[i] = value;
-        root_[i] = new_root;
-        marginal_[static_cast<std::size_t>(k)] += Acc(delta);
-        return delta;
     }
 
     // After column j changed: its sum exactly (an increment per element would drift), and its
@@ -758,8 +794,7 @@ private:
             if constexpr (kTracksTerms) {
                 // Σ p log p = (Σ r log r) / Σ r - log Σ r, from the kept terms: one logarithm
                 // per column instead of K.
-                if (cs > S{0})
-                    h = Eigen::Map<const Batch<K>>(&term_[at(0, j)]).sum() / cs - num::log(cs);
+                if (cs > S{0}) h = column_sum(&term_[at(0, j)]) / cs - num::log_series(cs);
                 if (h > S{0}) h = S{0};  // rounding; Σ p log p ≤ 0
             } else if (cs > S{0}) {
                 for (int k = 0; k < K; ++k) {
@@ -825,13 +860,20 @@ private:
     Params params_{};
     detail::Power<S> power_{};
     std::array<Pow, F::kKeepsPower ? kElements : 0> d_{};
-    std::array<Link, kElements> root_{};
+    std::array<Link, kElements + kPad> root_{};
     std::array<S, static_cast<std::size_t>(M)> colsum_{};
     std::array<S, static_cast<std::size_t>(M)> weight_{};      // 1, or κ^p (coherence)
     std::array<S, static_cast<std::size_t>(M)> negentropy_{};  // Σ p log p (divergence)
     // r log r of each root (floating point, divergence weighting): a column's Σ p log p
     // from them takes one logarithm, not K.
-    std::array<S, kTracksTerms ? kElements : 0> term_{};
+    std::array<S, kTracksTerms ? kElements + kPad : 0> term_{};
+    // 1 for a column's K values, 0 for the rest of its last packet (column_sum).
+    alignas(16) std::array<S, kTracksTerms ? static_cast<std::size_t>(kRows) : 0> column_mask_ =
+        [] {
+            std::array<S, kTracksTerms ? static_cast<std::size_t>(kRows) : 0> m{};
+            for (std::size_t k = 0; k < m.size(); ++k) m[k] = k < K ? S{1} : S{0};
+            return m;
+        }();
     std::array<Acc, static_cast<std::size_t>(K)> marginal_{};
     std::array<Acc, static_cast<std::size_t>(K) * K> gram_{};
     Scale s_{1};

@@ -1,8 +1,10 @@
 // Scalar math used by core, in one namespace for floating and fixed point alike.
 #pragma once
 
+#include <bit>
 #include <cmath>
 #include <concepts>
+#include <cstdint>
 #include <limits>
 #include <numbers>
 
@@ -65,6 +67,26 @@ template <std::floating_point S>
 template <std::floating_point S>
 [[nodiscard]] inline S log(S x) noexcept {
     return std::log(x);
+}
+// log x without a library call, for loops over arrays (branch-free: the compiler vectorises
+// them): x = 2^e m with m in [√½, √2), log m = 2 atanh s with s = (m - 1) / (m + 1), |s| ≤
+// 0.1716, by its series to s^9 (truncation below 3e-9). In float it is within 2e-7 + 2^-22
+// |log x| of log x for normal x > 0 (tested); 0 and subnormals give a finite value at or below
+// log of the smallest normal float (so x log x is 0 for x = 0). double: std::log.
+template <std::floating_point S>
+[[nodiscard]] inline S log_series(S x) noexcept {
+    if constexpr (std::is_same_v<S, float>) {
+        constexpr std::uint32_t kSqrtHalf = 0x3f3504f3u;  // √½'s bits
+        const std::uint32_t off = std::bit_cast<std::uint32_t>(x) - kSqrtHalf;
+        const int e = static_cast<std::int32_t>(off) >> 23;  // arithmetic shift (C++20)
+        const float m = std::bit_cast<float>((off & 0x007fffffu) + kSqrtHalf);
+        const float s = (m - 1.f) / (m + 1.f), s2 = s * s;
+        const float series =
+            s * (2.f + s2 * (2.f / 3 + s2 * (2.f / 5 + s2 * (2.f / 7 + s2 * (2.f / 9)))));
+        return static_cast<float>(e) * std::numbers::ln2_v<float> + series;
+    } else {
+        return std::log(x);
+    }
 }
 template <std::floating_point S>
 [[nodiscard]] inline S floor(S x) noexcept {
