@@ -1,5 +1,5 @@
-// The microcontroller's learner: sized for a Cortex-M3 with 64 KB of RAM, in fixed point or in
-// soft float (a compile-time choice: SOLAR_MCU_FIXED).
+// The microcontroller's learner: sized for a Cortex-M3 with 64 KB of RAM in fixed point; the
+// soft-float build (a compile-time choice: SOLAR_MCU_FIXED) is the comparison, 54 KB of learner.
 #pragma once
 
 #include "solar/channels/channels.hpp"
@@ -17,7 +17,7 @@ inline constexpr const char* kScalarName = "soft float";
 
 // An 8 x 8 grid of luma cells below the horizon, 7 channels each (448 inputs, 192 active), and
 // the steering in 9 channels: the linkage is 448 x 9 elements, 8 KB in fixed point and 32 KB in
-// float (D and its root).
+// float (D and its root; float also keeps each root's r log r, 16 KB more).
 inline constexpr int kCells = 64, kCellChannels = 7;
 inline constexpr int kInputs = kCells * kCellChannels;
 inline constexpr int kSteerChannels = 9;

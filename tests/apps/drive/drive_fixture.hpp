@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <unistd.h>
+#include <algorithm>
 #include <array>
 #include <cstring>
 #include <filesystem>
@@ -53,7 +54,8 @@ private:
 };
 
 // An empty folder under the system's temporary directory, named for the tag and the process.
-inline std::string temp_dir(const std::string& tag) {
+inline std::string temp_dir(std::string tag) {
+    std::replace(tag.begin(), tag.end(), '/', '_');  // "closed-suite/s_bends": one folder
     const auto p = std::filesystem::temp_directory_path() /
                    ("solar-drive-" + tag + "-" + std::to_string(::getpid()));
     std::filesystem::remove_all(p);

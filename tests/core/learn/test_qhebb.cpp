@@ -561,5 +561,70 @@ TEST(QHebbPrior, InTwoDimensionsThePriorPicksTheJointModeItFavours) {
     EXPECT_NEAR(chosen.mode().value2, -0.5, 1e-9);
 }
 
+// The float update's caches against a copy restored from the same D (whose caches rebuild()
+// computes from scratch), with no renormalisation in between: demonstrations, self-
+// reinforcement, negative feedback, and codes of three and of two outputs. The roots are the
+// same bit for bit (an approximate vectorised square root would not be); the marginal, Gram
+// matrix and weights within float rounding of their increments.
+template <int Q>
+void float_caches_match_a_rebuild(Weighting weighting) {
+    using FL = QHebb<kM, kK, float>;
+    using FIn = SparseInput<float, kM, 3 * kPix>;
+    using FOut = SparseOutput<float, kK>;
+    const ch::Encoder<ch::Cos2Basis, ch::LinearLayout<float, kPixCh>> pix({0.f, 1.f});
+    const ch::Encoder<ch::Cos2Basis, ch::LinearLayout<float, kK>> enc({-1.f, 1.f});
+    Params p;
+    p.q = Q;
+    p.gamma = 0.05;
+    p.weighting = weighting;
+    p.renormalise_below = 1e-30;  // not within these 600 lessons
+    auto a = std::make_unique<FL>(), b = std::make_unique<FL>();
+    ASSERT_TRUE(a->reset(p));
+    std::mt19937_64 rng(11);
+    std::uniform_real_distribution<float> unit(0.f, 1.f), out(-1.f, 1.f);
+    for (int n = 0; n < 600; ++n) {
+        FIn v;
+        for (int q = 0; q < kPix; ++q) v.add(pix.encode(unit(rng) * 0.5f), q * kPixCh);
+        FOut u = output_from<float, kK>(enc.encode(out(rng)));
+        if (n % 5 == 4) {  // a code of two outputs
+            u = FOut{};
+            u.push(static_cast<int>(n % (kK - 1)), 0.7f);
+            u.push(static_cast<int>(n % (kK - 1)) + 1, 0.3f);
+        }
+        if (n % 7 == 3)
+            ASSERT_EQ(a->reinforce(v, u, false), Result::kOk);
+        else if (n % 7 == 5)
+            ASSERT_EQ(a->strengthen(v, u, 0.02), Result::kOk);
+        else
+            ASSERT_EQ(a->update(v, u), Result::kOk);
+    }
+    ASSERT_EQ(a->renormalisations(), 0u);
+    ASSERT_TRUE(b->restore(a->params(), a->raw(), a->raw_scale(), a->samples()));
+    double gram_max = 0, marginal_max = 0;
+    for (int k = 0; k < kK; ++k) {
+        marginal_max = std::max(marginal_max, std::abs(double(b->output_marginal(k))));
+        for (int l = 0; l < kK; ++l)
+            gram_max = std::max(gram_max, std::abs(double(b->output_gram(k, l))));
+    }
+    for (int k = 0; k < kK; ++k) {
+        for (int j = 0; j < kM; ++j)
+            ASSERT_EQ(a->linkage(k, j), b->linkage(k, j)) << k << ", " << j;
+        EXPECT_NEAR(a->output_marginal(k), b->output_marginal(k), 1e-5 * marginal_max) << k;
+        for (int l = 0; l < kK; ++l)
+            EXPECT_NEAR(a->output_gram(k, l), b->output_gram(k, l), 1e-5 * gram_max)
+                << k << ", " << l;
+    }
+    for (int j = 0; j < kM; ++j)
+        EXPECT_NEAR(a->column_weight(j), b->column_weight(j),
+                    1e-5 + 1e-4 * double(b->column_weight(j)))
+            << j;
+}
+
+TEST(QHebbCaches, FloatUpdatesKeepTheCachesARebuildWouldCompute) {
+    float_caches_match_a_rebuild<4>(Weighting::kDivergence);
+    float_caches_match_a_rebuild<2>(Weighting::kDivergence);
+    float_caches_match_a_rebuild<4>(Weighting::kNone);
+}
+
 }  // namespace
 }  // namespace solar::learn::test

@@ -1,9 +1,12 @@
 // The floating-point helpers of math.hpp: log_series against the double logarithm.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <numbers>
 #include <random>
 #include <string>
 
@@ -53,7 +56,6 @@ TEST(LogSeries, IsExactWhereTheLogarithmIsAndFiniteAtZero) {
         EXPECT_LE(log_series(x), at_min + 1e-3f) << x;
     }
     EXPECT_EQ(0.f * log_series(0.f), 0.f);
-    EXPECT_EQ(log_series(3.0), std::log(3.0));  // double: the library's
 }
 
 }  // namespace

@@ -94,21 +94,14 @@ struct Power {
                 return x > S{0} ? std::pow(x, inv_q) : S{0};
         }
     }
-    // root() of every element of a batch, as whole-array operations (the same values).
+    // root() of every element of a batch. Element by element on purpose: Eigen's packet sqrt
+    // for float is an approximation under EIGEN_FAST_MATH (its default), and the roots an update
+    // writes must equal those rebuild() recomputes.
     template <int N>
     [[nodiscard]] Eigen::Array<S, N, 1> root_batch(const Eigen::Array<S, N, 1>& x) const noexcept {
-        switch (fast) {
-            case 1:
-                return x;
-            case 2:
-                return x.sqrt();
-            case 4:
-                return x.sqrt().sqrt();
-            case 8:
-                return x.sqrt().sqrt().sqrt();
-            default:
-                return x.unaryExpr([this](S v) { return root(v); });
-        }
+        Eigen::Array<S, N, 1> r;
+        for (int i = 0; i < N; ++i) r(i) = root(x(i));
+        return r;
     }
     // The same in the learner's storage formats (all S here).
     [[nodiscard]] Pow pow_link(Link x) const noexcept { return pow(x); }
@@ -217,7 +210,7 @@ class QHebb {
     static_assert(!kFixed || std::is_same_v<S, num::q16_16>,
                   "the fixed-point learner computes in q16_16 (Formats<q16_16>)");
     static constexpr std::size_t kElements = static_cast<std::size_t>(K) * M;
-    // Floating point keeps each root's r log r (fixed point recomputes Σ p log p exactly).
+    // Floating point keeps each root's r log r (fixed point recomputes Σ p log p per element).
     static constexpr bool kTracksTerms = !kFixed;
 
 public:
@@ -577,11 +570,14 @@ private:
     }
 
     // The Gram matrix's change over one update, summed over the columns it touched and added
-    // once at its end (per element it would touch 2K entries). A column c changed by δ on the
-    // update's outputs k_o: c'c'ᵀ - ccᵀ = δc'ᵀ + cδᵀ, so row k_o gains P(o, ·) = Σ δ_o c' and
-    // column k_o gains P(o, ·) - Σ δ_o δ (δ is zero off the outputs). Exact in fixed point
-    // (the same sums in another order); float rounds them once per update instead of per
-    // element, and renormalise() recomputes the matrix exactly.
+    // once at its end (per element it would touch 2K entries). A column c (before the change)
+    // changed by δ on the update's outputs k_o: (c+δ)(c+δ)ᵀ - ccᵀ = δcᵀ + cδᵀ + δδᵀ, so row k_o
+    // and column k_o both gain P(o, ·) = Σ δ_o c, and G(k_o, k_o') gains R(o, o') = Σ δ_o δ_o'
+    // (δ is zero off the outputs). The outputs must be distinct (an encoder's code is). Exact in
+    // fixed point (the same integer sums in another order); float rounds them once per update
+    // instead of per element, and renormalise() recomputes the matrix exactly. It lives on the
+    // stack: N × kRows accumulators (about 2.5 KB at the drive's size, 47 KB for the IK
+    // experiment's K = 1296).
     // Floating point reads columns in whole packets (4 floats): P's rows are padded to them,
     // and the roots and terms end in kPad spare zeros for the last column's tail.
     static constexpr int kRows = kFixed ? K : (K + 3) / 4 * 4;
@@ -677,10 +673,10 @@ private:
     template <int N>
     using Batch = Eigen::Array<S, N, 1>;
 
-    // Σ of a column's K values, read as whole packets (what lies past it is masked out).
+    // Σ of a column's K values, read as whole packets (what lies past it is selected out).
     [[nodiscard]] S column_sum(const S* col) const noexcept {
-        return (Eigen::Map<const Batch<kRows>>(col) *
-                Eigen::Map<const Batch<kRows>, Eigen::Aligned16>(column_mask_.data()))
+        return (Eigen::Map<const Batch<kRows>, Eigen::Aligned16>(column_mask_.data()) > S{0})
+            .select(Eigen::Map<const Batch<kRows>>(col), S{0})
             .sum();
     }
 
@@ -729,27 +725,21 @@ private:
                 const int j = v.index[static_cast<std::size_t>(e)];
                 Link* col = &root_[at(0, j)];
                 S* term = &term_[at(0, j)];
-                // Every read of the old column first: a whole-packet load of a column just
-                // written element by element would stall on the pending stores.
-                S dsum{0}, dterm{0};
-                for (int o = 0, b = b0; o < n; ++o, ++b) {
-                    const int k = u.index[static_cast<std::size_t>(o)];
-                    const S delta = roots(b) - col[k];
-                    gd.delta[static_cast<std::size_t>(o)] = delta;
-                    dsum += delta;
-                    if (divergence) dterm += terms(b) - term[k];
-                }
-                gd.template add_column<Used>(col);
-                const S cs = column_sum(col) + dsum;
-                if (divergence && cs > S{0}) {
-                    sums(e - e0) = cs;
-                    tsums(e - e0) = column_sum(term) + dterm;
-                }
+                for (int o = 0, b = b0; o < n; ++o, ++b)
+                    gd.delta[static_cast<std::size_t>(o)] =
+                        roots(b) - col[u.index[static_cast<std::size_t>(o)]];
+                gd.template add_column<Used>(col);  // before the change
                 for (int o = 0, b = b0; o < n; ++o, ++b) {
                     const int k = u.index[static_cast<std::size_t>(o)];
                     col[k] = roots(b);
                     if (divergence) term[k] = terms(b);
                     marginal_[static_cast<std::size_t>(k)] += gd.delta[static_cast<std::size_t>(o)];
+                }
+                // The sums exactly, from the changed column (an increment would drift).
+                const S cs = column_sum(col);
+                if (divergence && cs > S{0}) {
+                    sums(e - e0) = cs;
+                    tsums(e - e0) = column_sum(term);
                 }
                 if (divergence)
                     colsum_[static_cast<std::size_t>(j)] = cs;

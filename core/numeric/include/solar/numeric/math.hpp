@@ -71,8 +71,9 @@ template <std::floating_point S>
 // log x without a library call, for loops over arrays (branch-free: the compiler vectorises
 // them): x = 2^e m with m in [√½, √2), log m = 2 atanh s with s = (m - 1) / (m + 1), |s| ≤
 // 0.1716, by its series to s^9 (truncation below 3e-9). In float it is within 2e-7 + 2^-22
-// |log x| of log x for normal x > 0 (tested); 0 and subnormals give a finite value at or below
-// log of the smallest normal float (so x log x is 0 for x = 0). double: std::log.
+// |log x| of log x for normal x > 0 (tested); +0 and subnormals give a finite value at or below
+// log of the smallest normal float (so x log x is 0 for x = 0). Only for x ≥ +0 (-0, inf and
+// NaN give meaningless finite values). double: std::log.
 template <std::floating_point S>
 [[nodiscard]] inline S log_series(S x) noexcept {
     if constexpr (std::is_same_v<S, float>) {
