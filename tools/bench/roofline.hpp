@@ -39,8 +39,8 @@ private:
 };
 
 // The learner's layout (core/learn/qhebb.hpp, floating point, divergence weighting): per input
-// column j, K elements of D, of their roots and of the roots' r log r terms (column-major, each
-// its own array aligned to a line), and one column sum and one Σ p log p per column.
+// column j, K elements of D, of their roots and of the roots' r log r terms (column-major; the
+// count assumes each array starts on a line), and one column sum and one Σ p log p per column.
 template <int K, class Scalar, class Input, class Output>
 Traffic qhebb_update_traffic(const Input& v, const Output& u) {
     constexpr std::size_t e = sizeof(Scalar), col = K * e;

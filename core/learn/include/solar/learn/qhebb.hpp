@@ -599,12 +599,9 @@ private:
             for (int o = 0; o < n; ++o)
                 index[static_cast<std::size_t>(o)] = u.index[static_cast<std::size_t>(o)];
         }
-        // Column col, before its outputs change by delta (Used: their number if known at
-        // compile time, so that the loops unroll; 0: n).
-        template <int Used = 0>
+        // Column col, before its outputs change by delta.
         void add_column(const Link* col) noexcept {
-            const int count = Used > 0 ? Used : n;
-            for (int o = 0; o < count; ++o) {
+            for (int o = 0; o < n; ++o) {
                 const Diff d = delta[static_cast<std::size_t>(o)];
                 if (d == Diff{0}) continue;
                 Acc* row = &p[static_cast<std::size_t>(o * kRows)];
@@ -614,7 +611,7 @@ private:
                     Eigen::Map<Eigen::Array<Acc, kRows, 1>, Eigen::Aligned16>(row) +=
                         d * Eigen::Map<const Eigen::Array<Link, kRows, 1>>(col);
                 }
-                for (int o2 = 0; o2 < count; ++o2)
+                for (int o2 = 0; o2 < n; ++o2)
                     r[static_cast<std::size_t>(o * N + o2)] +=
                         num::mul<Acc>(d, delta[static_cast<std::size_t>(o2)]);
             }
@@ -691,16 +688,8 @@ private:
 
     template <class In, class Out, class Next, int N>
     void change_columns_batched(const In& v, const Out& u, Next& next, GramDelta<N>& gd) noexcept {
-        if constexpr (N >= 3)
-            if (gd.n == 3) return change_columns_batched_of<3>(v, u, next, gd);  // a cos² code
-        change_columns_batched_of<0>(v, u, next, gd);
-    }
-    // Used: the number of outputs if known at compile time (the loops over them unroll), or 0.
-    template <int Used, class In, class Out, class Next, int N>
-    void change_columns_batched_of(const In& v, const Out& u, Next& next,
-                                   GramDelta<N>& gd) noexcept {
         static_assert(N <= kElementBatch, "an update's outputs must fit one batch");
-        const int n = Used > 0 ? Used : gd.n;
+        const int n = gd.n;
         if (n == 0) return;
         const bool divergence = params_.weighting == Weighting::kDivergence;
         const int per = std::min(kColumnBatch, kElementBatch / n);  // columns per batch
@@ -728,7 +717,7 @@ private:
                 for (int o = 0, b = b0; o < n; ++o, ++b)
                     gd.delta[static_cast<std::size_t>(o)] =
                         roots(b) - col[u.index[static_cast<std::size_t>(o)]];
-                gd.template add_column<Used>(col);  // before the change
+                gd.add_column(col);  // before the change
                 for (int o = 0, b = b0; o < n; ++o, ++b) {
                     const int k = u.index[static_cast<std::size_t>(o)];
                     col[k] = roots(b);
