@@ -19,6 +19,9 @@ option(SOLAR_CORE_ONLY "Only core and the bare-metal programs for a Cortex-M3 (p
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(SolarWarnings)
+# Math functions here never set errno (nothing reads it), so the compiler may inline and
+# vectorise sqrt, which stays exact: the learner's batched roots (qhebb.hpp) rely on it for speed.
+add_compile_options(-fno-math-errno)
 
 if(SOLAR_CORE_ONLY)
   # A microcontroller: core, the MPS2 AN385 board and its programs, tested under

@@ -94,14 +94,54 @@ struct Power {
                 return x > S{0} ? std::pow(x, inv_q) : S{0};
         }
     }
-    // root() of every element of a batch. Element by element on purpose: Eigen's packet sqrt
-    // for float is an approximation under EIGEN_FAST_MATH (its default), and the roots an update
-    // writes must equal those rebuild() recomputes.
+    // root() of every element of a batch, as a plain loop: Eigen's packet sqrt for float is an
+    // approximation under EIGEN_FAST_MATH (its default), and the roots an update writes must
+    // equal those rebuild() recomputes. With -fno-math-errno (the build's) the compiler
+    // vectorises the loop with the exact square root instructions.
+    // The switch is outside the loops so that they vectorise.
     template <int N>
     [[nodiscard]] Eigen::Array<S, N, 1> root_batch(const Eigen::Array<S, N, 1>& x) const noexcept {
         Eigen::Array<S, N, 1> r;
-        for (int i = 0; i < N; ++i) r(i) = root(x(i));
-        return r;
+        switch (fast) {
+            case 1:
+                return x;
+            case 2:
+                for (int i = 0; i < N; ++i) r(i) = num::sqrt(x(i));
+                return r;
+            case 4:
+                for (int i = 0; i < N; ++i) r(i) = num::sqrt(num::sqrt(x(i)));
+                return r;
+            case 8:
+                for (int i = 0; i < N; ++i) r(i) = num::sqrt(num::sqrt(num::sqrt(x(i))));
+                return r;
+            default:
+                for (int i = 0; i < N; ++i) r(i) = root(x(i));
+                return r;
+        }
+    }
+    // pow() of every element of a batch (Eigen's products are exact: the same values as pow()).
+    template <int N>
+    [[nodiscard]] Eigen::Array<S, N, 1> pow_batch(const Eigen::Array<S, N, 1>& x) const noexcept {
+        switch (fast) {
+            case 1:
+                return x;
+            case 2:
+                return x * x;
+            case 4: {
+                const Eigen::Array<S, N, 1> y = x * x;
+                return y * y;
+            }
+            case 8: {
+                const Eigen::Array<S, N, 1> y = x * x;
+                const Eigen::Array<S, N, 1> z = y * y;
+                return z * z;
+            }
+            default: {
+                Eigen::Array<S, N, 1> r;
+                for (int i = 0; i < N; ++i) r(i) = pow(x(i));
+                return r;
+            }
+        }
     }
     // The same in the learner's storage formats (all S here).
     [[nodiscard]] Pow pow_link(Link x) const noexcept { return pow(x); }
@@ -308,8 +348,8 @@ public:
         if (positive) return accumulate(v, a, params_.gamma_positive);
         if (!check(v, a)) return v.valid ? Result::kRejectedOutput : Result::kRejectedInput;
         const Scale g = num::div<Scale>(Scale(params_.gamma_negative), s_);
-        change_columns(v, a, [&](Pow old, S code, S vj) noexcept {
-            const Pow dec = num::mul<Pow>(power_.pow_value(code * vj), g);
+        change_columns(v, a, [&](Pow old, Pow p) noexcept {
+            const Pow dec = num::mul<Pow>(p, g);
             return old > dec ? old - dec : Pow{0};
         });
         return Result::kOk;
@@ -561,9 +601,7 @@ private:
         if (rate <= 0) return Result::kOk;
         s_ *= Scale(1.0 - rate);
         const Scale inc = num::div<Scale>(Scale(rate), s_);
-        change_columns(v, u, [&](Pow old, S code, S vj) noexcept {
-            return old + num::mul<Pow>(power_.pow_value(code * vj), inc);
-        });
+        change_columns(v, u, [&](Pow old, Pow p) noexcept { return old + num::mul<Pow>(p, inc); });
         ++samples_;
         if (s_ < Scale(params_.renormalise_below)) renormalise();
         return Result::kOk;
@@ -599,18 +637,14 @@ private:
             for (int o = 0; o < n; ++o)
                 index[static_cast<std::size_t>(o)] = u.index[static_cast<std::size_t>(o)];
         }
-        // Column col, before its outputs change by delta.
+        // Column col, before its outputs change by delta: P and R (the scalar path's; the batched
+        // one sums the same over a batch).
         void add_column(const Link* col) noexcept {
             for (int o = 0; o < n; ++o) {
                 const Diff d = delta[static_cast<std::size_t>(o)];
-                if (d == Diff{0}) continue;
+                if (d == Diff{0}) continue;  // often, in fixed point
                 Acc* row = &p[static_cast<std::size_t>(o * kRows)];
-                if constexpr (kFixed) {
-                    for (int l = 0; l < K; ++l) row[l] += num::mul<Acc>(d, col[l]);
-                } else {  // whole packets (the column's tail reads past it, into the padding)
-                    Eigen::Map<Eigen::Array<Acc, kRows, 1>, Eigen::Aligned16>(row) +=
-                        d * Eigen::Map<const Eigen::Array<Link, kRows, 1>>(col);
-                }
+                for (int l = 0; l < K; ++l) row[l] += num::mul<Acc>(d, col[l]);
                 for (int o2 = 0; o2 < n; ++o2)
                     r[static_cast<std::size_t>(o * N + o2)] +=
                         num::mul<Acc>(d, delta[static_cast<std::size_t>(o2)]);
@@ -631,13 +665,17 @@ private:
         }
     };
 
-    // D(k, j) = next(D(k, j), u_k, v_j) for every active input j and output k of code u, and
+    // D(k, j) = next(D(k, j), (u_k v_j)^q) for every active input j and output k of code u, and
     // every cache in step: roots, marginal, column sums and statistics, the Gram matrix.
     template <class In, class Out, class Next>
     void change_columns(const In& v, const Out& u, Next next) noexcept {
         GramDelta<Capacity<Out>> gd(u);
         if constexpr (kTracksTerms) {
-            change_columns_batched(v, u, next, gd);
+            // A cos² code's three outputs (every encoder's) with the counts known at compile time.
+            if (gd.n == 3 && Capacity<Out> >= 3)
+                change_columns_batched<3>(v, u, next, gd);
+            else
+                change_columns_batched<0>(v, u, next, gd);
         } else {
             for (int e = 0; e < v.count; ++e) {
                 const int j = v.index[static_cast<std::size_t>(e)];
@@ -646,7 +684,8 @@ private:
                 for (int o = 0; o < gd.n; ++o) {
                     const std::size_t i = at(u.index[static_cast<std::size_t>(o)], j);
                     fresh[static_cast<std::size_t>(o)] = power_.root_link(
-                        next(power_of(i), S(u.value[static_cast<std::size_t>(o)]), vj));
+                        next(power_of(i),
+                             power_.pow_value(S(u.value[static_cast<std::size_t>(o)]) * vj)));
                     gd.delta[static_cast<std::size_t>(o)] =
                         Diff(fresh[static_cast<std::size_t>(o)]) - Diff(root_[i]);
                 }
@@ -670,80 +709,140 @@ private:
     template <int N>
     using Batch = Eigen::Array<S, N, 1>;
 
-    // Σ of a column's K values, read as whole packets (what lies past it is selected out).
+    // Σ of a column's K values, read as whole packets (what lies past it is multiplied by the
+    // mask's zeros: it is the next column's finite values, or the arrays' zero padding).
     [[nodiscard]] S column_sum(const S* col) const noexcept {
-        return (Eigen::Map<const Batch<kRows>, Eigen::Aligned16>(column_mask_.data()) > S{0})
-            .select(Eigen::Map<const Batch<kRows>>(col), S{0})
-            .sum();
+        if constexpr (kPad == 0)
+            return Eigen::Map<const Batch<kRows>>(col).sum();
+        else
+            return (Eigen::Map<const Batch<kRows>>(col) *
+                    Eigen::Map<const Batch<kRows>, Eigen::Aligned16>(column_mask_.data()))
+                .sum();
     }
 
-    // r log r, elementwise (0 where r = 0), by num::log_series: a loop the compiler vectorises.
+    // r log r, elementwise (0 where r = 0), by num::log_series: a loop the compiler vectorises
+    // for float (log_series is finite at 0 there; a max in the loop would stop the vectoriser).
     template <int N>
     [[nodiscard]] static Batch<N> rlogr(const Batch<N>& r) noexcept {
         Batch<N> t;
-        constexpr S kTiny = std::numeric_limits<S>::min();  // double's log 0 would be -inf
-        for (int i = 0; i < N; ++i) t(i) = r(i) * num::log_series(std::max(r(i), kTiny));
+        if constexpr (std::is_same_v<S, float>) {
+            for (int i = 0; i < N; ++i) t(i) = r(i) * num::log_series(r(i));
+        } else {
+            constexpr S kTiny = std::numeric_limits<S>::min();  // log 0 would be -inf
+            for (int i = 0; i < N; ++i) t(i) = r(i) * num::log_series(std::max(r(i), kTiny));
+        }
         return t;
     }
 
-    template <class In, class Out, class Next, int N>
+    // A batch holds element (o, c), output o of the batch's column c, at b = o * per + c: the
+    // loops over a batch's columns are then contiguous, and vectorise.
+    // Used: the code's output count if known at compile time, else 0 (gd.n).
+    template <int Used, class In, class Out, class Next, int N>
     void change_columns_batched(const In& v, const Out& u, Next& next, GramDelta<N>& gd) noexcept {
         static_assert(N <= kElementBatch, "an update's outputs must fit one batch");
-        const int n = gd.n;
+        const int n = Used > 0 ? Used : gd.n;
         if (n == 0) return;
         const bool divergence = params_.weighting == Weighting::kDivergence;
         const int per = std::min(kColumnBatch, kElementBatch / n);  // columns per batch
+        for (int e = 0; e < std::min(v.count, per); ++e)
+            prefetch_column(v.index[static_cast<std::size_t>(e)]);
         for (int e0 = 0; e0 < v.count; e0 += per) {
-            const int e1 = std::min(v.count, e0 + per);
-            Batch<kElementBatch> fresh = Batch<kElementBatch>::Ones();
-            for (int e = e0, b = 0; e < e1; ++e) {
-                const int j = v.index[static_cast<std::size_t>(e)];
-                const S vj = v.value[static_cast<std::size_t>(e)];
-                for (int o = 0; o < n; ++o, ++b) {
-                    const std::size_t i = at(u.index[static_cast<std::size_t>(o)], j);
-                    d_[i] = next(d_[i], S(u.value[static_cast<std::size_t>(o)]), vj);
+            const int m = std::min(v.count - e0, per);  // columns in this batch
+            const auto* cols = &v.index[static_cast<std::size_t>(e0)];
+            // The next batch's columns are scattered over megabytes, where no prefetcher guesses.
+            for (int e = e0 + per; e < std::min(v.count, e0 + 2 * per); ++e)
+                prefetch_column(v.index[static_cast<std::size_t>(e)]);
+            // A full batch (every one of a cos² code's) sets every element; others pad.
+            const bool padded = m * n < kElementBatch;
+            Batch<kElementBatch> x;  // u_k v_j
+            if (padded) x.setZero();
+            for (int o = 0; o < n; ++o) {
+                const S uo = S(u.value[static_cast<std::size_t>(o)]);
+                for (int c = 0; c < m; ++c)
+                    x(o * per + c) = uo * v.value[static_cast<std::size_t>(e0 + c)];
+            }
+            const Batch<kElementBatch> p = power_.pow_batch(x);
+            // D after the change, and the roots before (padding: 1 and 1, so its change is 0).
+            Batch<kElementBatch> fresh, before;
+            if (padded) fresh.setOnes(), before.setOnes();
+            for (int o = 0; o < n; ++o) {
+                const int k = gd.index[static_cast<std::size_t>(o)];
+                for (int c = 0, b = o * per; c < m; ++c, ++b) {
+                    const std::size_t i = at(k, cols[c]);
+                    d_[i] = next(d_[i], p(b));
                     fresh(b) = d_[i];
+                    before(b) = root_[i];
                 }
             }
             const Batch<kElementBatch> roots = power_.root_batch(fresh);
-            Batch<kElementBatch> terms = Batch<kElementBatch>::Zero();
+            const Batch<kElementBatch> delta = roots - before;
+            Batch<kElementBatch> terms;
             if (divergence) terms = rlogr(roots);
-            Batch<kColumnBatch> sums = Batch<kColumnBatch>::Ones();
-            Batch<kColumnBatch> tsums = Batch<kColumnBatch>::Zero();
-            for (int e = e0, b0 = 0; e < e1; ++e, b0 += n) {
-                const int j = v.index[static_cast<std::size_t>(e)];
-                Link* col = &root_[at(0, j)];
-                S* term = &term_[at(0, j)];
-                for (int o = 0, b = b0; o < n; ++o, ++b)
-                    gd.delta[static_cast<std::size_t>(o)] =
-                        roots(b) - col[u.index[static_cast<std::size_t>(o)]];
-                gd.add_column(col);  // before the change
-                for (int o = 0, b = b0; o < n; ++o, ++b) {
-                    const int k = u.index[static_cast<std::size_t>(o)];
+            // The marginal and R from the batch's changes, one output's run at a time.
+            for (int o = 0; o < n; ++o) {
+                const auto d_o = delta.segment(o * per, per);
+                marginal_[static_cast<std::size_t>(gd.index[static_cast<std::size_t>(o)])] +=
+                    d_o.sum();
+                for (int o2 = 0; o2 < n; ++o2)
+                    gd.r[static_cast<std::size_t>(o * N + o2)] +=
+                        (d_o * delta.segment(o2 * per, per)).sum();
+            }
+            Batch<kColumnBatch> sums, tsums;
+            if (m < kColumnBatch) sums.setOnes(), tsums.setZero();
+            for (int c = 0; c < m; ++c) {
+                Link* col = &root_[at(0, cols[c])];
+                S* term = &term_[at(0, cols[c])];
+                // P from the column before the change (read once: the stores below cannot alias
+                // it).
+                const Batch<kRows> old = Eigen::Map<const Batch<kRows>>(col);
+                for (int o = 0; o < n; ++o)
+                    Eigen::Map<Batch<kRows>, Eigen::Aligned16>(
+                        &gd.p[static_cast<std::size_t>(o * kRows)]) += delta(o * per + c) * old;
+                for (int o = 0, b = c; o < n; ++o, b += per) {
+                    const int k = gd.index[static_cast<std::size_t>(o)];
                     col[k] = roots(b);
                     if (divergence) term[k] = terms(b);
-                    marginal_[static_cast<std::size_t>(k)] += gd.delta[static_cast<std::size_t>(o)];
                 }
-                // The sums exactly, from the changed column (an increment would drift).
-                const S cs = column_sum(col);
-                if (divergence && cs > S{0}) {
-                    sums(e - e0) = cs;
-                    tsums(e - e0) = column_sum(term);
-                }
-                if (divergence)
-                    colsum_[static_cast<std::size_t>(j)] = cs;
-                else
+            }
+            // The sums exactly, from the changed columns (an increment would drift), in a loop of
+            // their own: a column's packets read right after its scalar stores would wait for them.
+            for (int c = 0; c < m; ++c) {
+                const int j = cols[c];
+                const S cs = column_sum(&root_[at(0, j)]);
+                colsum_[static_cast<std::size_t>(j)] = cs;
+                if (!divergence) {
                     refresh_column(j);
+                } else if (cs > S{0}) {
+                    sums(c) = cs;
+                    tsums(c) = column_sum(&term_[at(0, j)]);
+                } else {
+                    sums(c) = S{1}, tsums(c) = S{0};  // an empty column: Σ p log p = 0
+                }
             }
             if (!divergence) continue;
             // Σ p log p = (Σ r log r) / Σ r - log Σ r (≤ 0; rounding clamped).
             Batch<kColumnBatch> h;
             for (int c = 0; c < kColumnBatch; ++c)
                 h(c) = std::min(S{0}, tsums(c) / sums(c) - num::log_series(sums(c)));
-            for (int e = e0; e < e1; ++e)
-                negentropy_[static_cast<std::size_t>(v.index[static_cast<std::size_t>(e)])] =
-                    h(e - e0);
+            for (int c = 0; c < m; ++c) negentropy_[static_cast<std::size_t>(cols[c])] = h(c);
         }
+    }
+
+    // Asks for column j's lines of D, the roots, their terms, and its statistics.
+    void prefetch_column(int j) const noexcept {
+        const std::size_t first = at(0, j), last = at(K - 1, j);
+        if constexpr (F::kKeepsPower) {
+            __builtin_prefetch(&d_[first], 1);
+            __builtin_prefetch(&d_[last], 1);
+        }
+        __builtin_prefetch(&root_[first], 1);
+        __builtin_prefetch(&root_[last], 1);
+        if constexpr (kTracksTerms) {
+            __builtin_prefetch(&term_[first], 1);
+            __builtin_prefetch(&term_[last], 1);
+        }
+        __builtin_prefetch(&colsum_[static_cast<std::size_t>(j)], 1);
+        __builtin_prefetch(&negentropy_[static_cast<std::size_t>(j)], 1);
     }
 
     // After column j changed: its sum exactly (an increment per element would drift), and its
@@ -751,7 +850,11 @@ private:
     void refresh_column(int j) noexcept {
         const Link* col = &root_[at(0, j)];
         S cs{0};
-        for (int k = 0; k < K; ++k) cs += S(col[k]);
+        if constexpr (kTracksTerms) {
+            cs = column_sum(col);  // as the batched update sums it
+        } else {
+            for (int k = 0; k < K; ++k) cs += S(col[k]);
+        }
         colsum_[static_cast<std::size_t>(j)] = cs;
         if (params_.weighting == Weighting::kCoherence) {
             S w{0};
