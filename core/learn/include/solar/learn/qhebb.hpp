@@ -61,25 +61,7 @@ struct Power {
         fast =
             (q_in == 1.0 || q_in == 2.0 || q_in == 4.0 || q_in == 8.0) ? static_cast<int>(q_in) : 0;
     }
-    [[nodiscard]] S pow(S x) const noexcept {
-        switch (fast) {
-            case 1:
-                return x;
-            case 2:
-                return x * x;
-            case 4: {
-                const S y = x * x;
-                return y * y;
-            }
-            case 8: {
-                const S y = x * x;
-                const S z = y * y;
-                return z * z;
-            }
-            default:
-                return std::pow(x, q);
-        }
-    }
+    [[nodiscard]] S pow(S x) const noexcept { return fast ? squarings(x) : std::pow(x, q); }
     [[nodiscard]] S root(S x) const noexcept {
         switch (fast) {
             case 1:
@@ -119,29 +101,20 @@ struct Power {
                 return r;
         }
     }
-    // pow() of every element of a batch (Eigen's products are exact: the same values as pow()).
+    // pow() of every element of a batch (the same products, elementwise: the same values).
     template <int N>
     [[nodiscard]] Eigen::Array<S, N, 1> pow_batch(const Eigen::Array<S, N, 1>& x) const noexcept {
-        switch (fast) {
-            case 1:
-                return x;
-            case 2:
-                return x * x;
-            case 4: {
-                const Eigen::Array<S, N, 1> y = x * x;
-                return y * y;
-            }
-            case 8: {
-                const Eigen::Array<S, N, 1> y = x * x;
-                const Eigen::Array<S, N, 1> z = y * y;
-                return z * z;
-            }
-            default: {
-                Eigen::Array<S, N, 1> r;
-                for (int i = 0; i < N; ++i) r(i) = pow(x(i));
-                return r;
-            }
-        }
+        if (fast) return squarings(x);
+        Eigen::Array<S, N, 1> r;
+        for (int i = 0; i < N; ++i) r(i) = std::pow(x(i), q);
+        return r;
+    }
+    // x^fast for fast in {1, 2, 4, 8} by repeated squaring, of a scalar or elementwise of an array.
+    template <class T>
+    [[nodiscard]] T squarings(const T& x) const noexcept {
+        T y = x;
+        for (int f = fast; f > 1; f /= 2) y = y * y;
+        return y;
     }
     // The same in the learner's storage formats (all S here).
     [[nodiscard]] Pow pow_link(Link x) const noexcept { return pow(x); }
