@@ -15,6 +15,13 @@ option(SOLAR_BUILD_TOOLS "Build the host CLI and benchmarks (needs OpenCV, CLI11
 option(SOLAR_BUILD_BENCHMARKS "Build the Google Benchmark programs (with SOLAR_BUILD_TOOLS)" ON)
 set(SOLAR_SANITIZE "" CACHE STRING "Sanitizers to build with, e.g. address;undefined")
 set(SOLAR_BOARD "host_sim" CACHE STRING "Board the firmware is built for (host_sim, linux_car)")
+# The CNN peer of `solar bench peers` needs Debian's libtorch-dev; a sanitized build leaves it out
+# (libtorch is not built with the sanitizers; the host build tests it).
+if(SOLAR_SANITIZE)
+  option(SOLAR_WITH_TORCH "Build the CNN peer of solar bench peers with libtorch" OFF)
+else()
+  option(SOLAR_WITH_TORCH "Build the CNN peer of solar bench peers with libtorch" ON)
+endif()
 option(SOLAR_CORE_ONLY "Only core and the bare-metal programs for a Cortex-M3 (preset mcu)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)

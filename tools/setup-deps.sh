@@ -15,6 +15,7 @@ packages=(
   qemu-system-arm cpio
   gcc-arm-none-eabi libstdc++-arm-none-eabi-newlib libnewlib-arm-none-eabi
   valgrind
+  libtorch-dev
 )
 
 sudo=""

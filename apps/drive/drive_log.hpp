@@ -18,7 +18,7 @@ inline constexpr std::array<char, 4> kLogMagic{'S', 'L', 'O', 'G'}, kIndexMagic{
 inline constexpr std::uint16_t kVersion = 1;
 inline constexpr std::size_t kHeaderBytes = 64, kRecordHeaderBytes = 16, kIndexEntryBytes = 24;
 
-enum class RecordType : std::uint32_t { kFrame = 1, kStep = 2, kCan = 3 };
+enum class RecordType : std::uint32_t { kFrame = 1, kStep = 2, kCan = 3, kSegment = 4 };
 
 struct Header {
     std::int32_t width = 0, height = 0;
@@ -39,6 +39,18 @@ struct StepEntry {
     float pred_steer = 0, pred_throttle = 0, match = 0, coherence = 0;
 };
 static_assert(sizeof(StepEntry) == 60 || sizeof(StepEntry) == 64);
+
+// A label for the step before it (datasets, `solar bench peers`): the frame lies in a
+// multimodal segment, where each of `count` steering values (stick units, -1..1, 1 = full left)
+// is a right way to go: a fork's branches, an obstacle's sides. 20 bytes.
+struct SegmentEntry {
+    std::uint8_t kind = 0;  // 1 a fork ahead, 2 an obstacle ahead
+    std::uint8_t count = 0;
+    std::uint16_t reserved = 0;
+    std::array<float, 3> valid_steer{};
+    float distance_m = 0;  // along the path to the fork's end or the obstacle
+};
+static_assert(sizeof(SegmentEntry) == 20);
 
 [[nodiscard]] inline StepEntry entry_of(const StepRecord& r) noexcept {
     StepEntry e;
@@ -124,6 +136,10 @@ public:
     bool step(const StepRecord& r) noexcept {
         const StepEntry e = entry_of(r);
         return begin(RecordType::kStep, r.stamp_ns, sizeof(e)) &&
+               (ok_ = ok_ && std::fwrite(&e, sizeof(e), 1, log_) == 1);
+    }
+    bool segment(hal::StampNs stamp_ns, const SegmentEntry& e) noexcept {
+        return begin(RecordType::kSegment, stamp_ns, sizeof(e)) &&
                (ok_ = ok_ && std::fwrite(&e, sizeof(e), 1, log_) == 1);
     }
     bool can(const hal::CanFrame& f, bool sent) noexcept {

@@ -14,3 +14,14 @@ add_dependencies(test_experiments solar)
 if(TARGET solar-drive-fixed)
   add_dependencies(test_experiments solar-drive-fixed)
 endif()
+
+# `solar bench peers --tiny`: every peer's code path, the CNN's included (label sim: about a
+# minute and a half). Only where the CLI has its CNN (not the sanitized build: no libtorch there).
+if(SOLAR_WITH_TORCH)
+  solar_add_gtest(NAME test_peers
+    SOURCES test_peers.cpp
+    LIBS nlohmann_json::nlohmann_json opencv_core opencv_imgcodecs
+    LABELS sim)
+  target_compile_definitions(test_peers PRIVATE SOLAR_CLI="$<TARGET_FILE:solar>")
+  add_dependencies(test_peers solar)
+endif()

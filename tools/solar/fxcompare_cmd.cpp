@@ -33,6 +33,7 @@
 #include "channels_cmd.hpp"
 #include "drive/host_sim/session.hpp"
 #include "log_reader.hpp"
+#include "machine.hpp"
 
 namespace solar::cli {
 namespace {
@@ -69,14 +70,6 @@ bool reset_learners() {
     learn::Params fixed = cfg::learner_params();
     fixed.renormalise_below = FixedLearner::default_params().renormalise_below;
     return g_float.reset(cfg::learner_params()) && g_fixed.reset(fixed);
-}
-
-std::string cpu_name() {
-    std::ifstream f("/proc/cpuinfo");
-    std::string line;
-    while (std::getline(f, line))
-        if (line.rfind("model name", 0) == 0) return line.substr(line.find(':') + 2);
-    return "unknown CPU";
 }
 
 double percentile(std::vector<double> v, double p) {

@@ -30,7 +30,7 @@ std::string strip(const std::string& path) {
 }  // namespace
 
 bool walk_drive_log(const std::string& path, bool progress, const LogStepFn& fn, DriveLogInfo& info,
-                    std::string& error) {
+                    std::string& error, const LogSegmentFn& on_segment) {
     info = {};
     info.stem = strip(path);
     const std::string& stem = info.stem;
@@ -119,6 +119,15 @@ bool walk_drive_log(const std::string& path, bool progress, const LogStepFn& fn,
             fn(fresh ? &view : nullptr, s);
         } else if (e.type == static_cast<std::uint32_t>(dl::RecordType::kCan)) {
             ++info.can_frames;
+        } else if (e.type == static_cast<std::uint32_t>(dl::RecordType::kSegment)) {
+            dl::SegmentEntry g;
+            if (e.bytes != sizeof(g) || !logf.read(reinterpret_cast<char*>(&g), sizeof(g)) ||
+                g.count > g.valid_steer.size()) {
+                ++info.bad_records;
+                continue;
+            }
+            ++info.segments;
+            if (on_segment) on_segment(g);
         }
         const int pct = static_cast<int>(100 * (i + 1) / index.size());
         if (progress && pct != shown) {

@@ -15,7 +15,7 @@ namespace solar::cli {
 struct DriveLogInfo {
     std::string stem;  // the log's path without .slog / .sidx
     int width = 0, height = 0, channels = 0, roi_top_row = 0;
-    std::size_t records = 0, frames = 0, steps = 0, can_frames = 0, bad_records = 0;
+    std::size_t records = 0, frames = 0, steps = 0, can_frames = 0, segments = 0, bad_records = 0;
 };
 
 // Called for every step record, in order: `frame` is the image that came in with the step (flag
@@ -23,10 +23,13 @@ struct DriveLogInfo {
 using LogStepFn =
     std::function<void(const features::ImageView* frame, const drive::log::StepEntry& step)>;
 
+// Called for every segment label (drive_log.hpp), after the step it labels.
+using LogSegmentFn = std::function<void(const drive::log::SegmentEntry& segment)>;
+
 // Reads the log at `path` (NAME, NAME.slog or NAME.sidx). False, with `error` saying why, when it
 // is not a drive log this build reads; bad records are counted in `info`, not fatal. `progress`
 // draws a progress bar on stderr.
 bool walk_drive_log(const std::string& path, bool progress, const LogStepFn& fn, DriveLogInfo& info,
-                    std::string& error);
+                    std::string& error, const LogSegmentFn& on_segment = {});
 
 }  // namespace solar::cli

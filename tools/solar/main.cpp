@@ -1,10 +1,11 @@
 // `solar`: the host command line of solar (channels, sim, experiment, model, learner, replay,
-// fxcompare).
+// fxcompare, dataset, bench).
 #include <CLI/CLI.hpp>
 
 #include "channels_cmd.hpp"
 #include "experiment_cmd.hpp"
 #include "fxcompare_cmd.hpp"
+#include "peers_cmd.hpp"
 #include "replay_cmd.hpp"
 #include "sim_cmd.hpp"
 
@@ -19,6 +20,11 @@ int main(int argc, char** argv) {
     solar::cli::add_learner_command(app);
     solar::cli::add_replay_command(app);
     solar::cli::add_fxcompare_command(app);
+    solar::cli::add_dataset_command(app);
+    auto* bench =
+        app.add_subcommand("bench", "Benchmarks that write reports (JSON, Markdown, PNG)");
+    bench->require_subcommand(1);
+    solar::cli::add_peers_command(*bench);
     CLI11_PARSE(app, argc, argv);
     return solar::cli::exit_code();
 }

@@ -9,9 +9,11 @@
 #include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "car_learner.hpp"
 #include "channels_cmd.hpp"
 #include "drive/drive_log.hpp"
 #include "log_reader.hpp"
@@ -20,48 +22,24 @@ namespace solar::cli {
 namespace {
 
 namespace dl = solar::drive::log;
-namespace cfg = solar::drive::config;
 
 drive::Brain g_replay_brain;  // static storage, as on the car
 
 int run_replay(const std::string& path, bool json_out, bool quiet) {
-    drive::Brain& b = g_replay_brain;
-    b.reset();
-    const channels::Encoder<channels::Cos2Basis, cfg::SteerLayout> steer_enc(
-        cfg::SteerLayout(cfg::kSteerLo, cfg::kSteerHi));
-    const channels::Encoder<channels::Cos2Basis, cfg::ThrottleLayout> throttle_enc(
-        cfg::ThrottleLayout(cfg::kThrottleLo, cfg::kThrottleHi));
+    CarLearner car(g_replay_brain);
     std::size_t lessons = 0, autonomous = 0;
     double se_lesson = 0, n_lesson = 0, se_car = 0, n_car = 0;
     DriveLogInfo info;  // the walk reads the header before the first step
     const auto step = [&](const features::ImageView* frame, const dl::StepEntry& s) {
-        if (!frame || !b.features.compute(*frame, info.roi_top_row)) return;  // no new view
-        b.thumb_to_float();
-        channels::Dense<float, cfg::kSteerChannels> u;
-        float pred = 0;
-        bool ok = false;
-        if (b.steer.predict(b.features.input, u)) {
-            const auto sel = learn::select_mode<cfg::kModes>(steer_enc.layout(), u);
-            if (sel.ok()) {
-                ok = true;
-                pred = std::clamp(b.regression.refine(sel.mode(), u, b.thumb(), sel.mode().value),
-                                  -1.f, 1.f);
-            }
-        }
+        if (!frame || !car.see(*frame, info.roi_top_row)) return;  // no new view
+        const std::optional<float> pred = car.steer();
         if (s.flags & 1) {  // a lesson: compare first (prequential), then learn
-            if (ok) se_lesson += std::pow(pred - s.stick_steer, 2), n_lesson += 1;
-            const auto target = std::clamp(s.stick_steer, -1.f, 1.f);
-            const auto uo =
-                learn::output_from<float, cfg::kSteerChannels>(steer_enc.encode(target));
-            b.steer.update(b.features.input, uo);
-            b.throttle.update(b.features.input,
-                              learn::output_from<float, cfg::kThrottleChannels>(
-                                  throttle_enc.encode(std::clamp(s.stick_throttle, 0.f, 1.f))));
-            b.regression.train(b.thumb(), target, uo);
+            if (pred) se_lesson += std::pow(*pred - s.stick_steer, 2), n_lesson += 1;
+            car.learn(s.stick_steer, s.stick_throttle);
             ++lessons;
         } else if ((s.flags & 2) && (s.mode == 2 || s.mode == 3)) {
             ++autonomous;
-            if (ok) se_car += std::pow(pred - s.pred_steer, 2), n_car += 1;
+            if (pred) se_car += std::pow(*pred - s.pred_steer, 2), n_car += 1;
         }
     };
     std::string error;

@@ -131,6 +131,7 @@ void Simulation::on_frame() {
         frame_stamp_ns_ = now_ns_;
     }
     teacher_.update(t, car_, who ? &*who : nullptr);
+    alternatives_ = teacher_.alternatives(car_, kForkAheadM, kObstacleAheadM);
     if (!rc_frozen_) rc_ = teacher_.rc(now_ns_);
     if (rc_lost_) rc_.valid = false;
 

@@ -3,7 +3,9 @@
 #include "solar/host_sim/teacher.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <initializer_list>
 #include <utility>
 
 namespace solar::host_sim {
@@ -141,21 +143,121 @@ double Teacher::obstacle_offset(double target_ahead_m, double car_s_m) {
             }
         }
         const double clear = o.radius_m + sc_.car.width_m / 2 + 0.18;
-        const double dt = d - target_ahead_m;  // from the target point to the obstacle
-        auto smooth = [](double a) {
-            a = std::clamp(a, 0.0, 1.0);
-            return a * a * (3 - 2 * a);
-        };
-        double w = 0;
-        if (dt > 1.0)
-            w = smooth((3.2 - dt) / 2.2);
-        else if (dt > -0.8)
-            w = 1;
-        else
-            w = smooth((dt + 2.4) / 1.6);
-        offset += w * (o.offset_m + o.side * clear);
+        // dt: from the target point to the obstacle
+        offset += pass_weight(d - target_ahead_m) * (o.offset_m + o.side * clear);
     }
     return offset;
+}
+
+double Teacher::pass_weight(double dt) {
+    auto smooth = [](double a) {
+        a = std::clamp(a, 0.0, 1.0);
+        return a * a * (3 - 2 * a);
+    };
+    if (dt > 1.0) return smooth((3.2 - dt) / 2.2);
+    if (dt > -0.8) return 1;
+    return smooth((dt + 2.4) / 1.6);
+}
+
+namespace {
+
+// Pure pursuit's steering angle towards target.
+double pursuit_steer(const Vehicle& car, const Pose2& target) {
+    const VehicleState& st = car.state();
+    const double dx = target.x_m - st.pose.x_m, dy = target.y_m - st.pose.y_m;
+    const double alpha = wrap_angle(std::atan2(dy, dx) - st.pose.heading_rad);
+    const double dist = std::max(0.2, std::hypot(dx, dy));
+    return std::atan(2.0 * car.spec().wheelbase_m * std::sin(alpha) / dist);
+}
+
+// The pose s_m along a path of successive roads (the first from its start), shifted lateral_m to
+// the left; past the last road's end, its end.
+Pose2 along(const RoadNetwork& net, std::initializer_list<int> path, double s_m, double lateral_m) {
+    const Road* on = nullptr;
+    for (const int road : path) {
+        if (road < 0) continue;
+        on = &net.roads[static_cast<std::size_t>(road)];
+        if (s_m <= on->length_m()) break;
+        s_m -= on->length_m();
+    }
+    Pose2 p = on->pose_at(std::min(s_m, on->length_m()));
+    p.x_m -= lateral_m * std::sin(p.heading_rad);
+    p.y_m += lateral_m * std::cos(p.heading_rad);
+    return p;
+}
+
+}  // namespace
+
+Alternatives Teacher::alternatives(const Vehicle& car, double fork_within_m,
+                                   double obstacle_within_m) const {
+    Alternatives a;
+    if (tracker_.undecided()) return a;  // past a fork's end: the branch is taken
+    const VehicleState& st = car.state();
+    const auto& roads = sc_.roads.roads;
+    const int road = tracker_.road();
+    const Road& r = roads[static_cast<std::size_t>(road)];
+    const RoadPoint here = sc_.roads.nearest_on(road, st.pose.x_m, st.pose.y_m);
+    const double ld = spec_.lookahead_m + 0.25 * st.speed_mps;  // as lane_command looks
+    const double to_end = r.length_m() - here.s_m;
+
+    // A fork: this road, or the one after it.
+    int fork = -1;
+    double to_fork = 0;
+    if (r.is_fork()) {
+        fork = road, to_fork = to_end;
+    } else if (r.next.size() == 1) {
+        const int n = r.next.front().second;
+        if (roads[static_cast<std::size_t>(n)].is_fork())
+            fork = n, to_fork = to_end + roads[static_cast<std::size_t>(n)].length_m();
+    }
+    if (fork >= 0 && to_fork <= fork_within_m) {
+        a.kind = Alternatives::Kind::kFork;
+        a.distance_m = to_fork;
+        for (const auto& [label, branch] : roads[static_cast<std::size_t>(fork)].next) {
+            if (a.count == static_cast<int>(a.steer_rad.size())) break;
+            const Pose2 t =
+                along(sc_.roads, {road, fork == road ? -1 : fork, branch}, here.s_m + ld, 0);
+            a.steer_rad[static_cast<std::size_t>(a.count++)] = pursuit_steer(car, t);
+        }
+        return a;
+    }
+
+    // An obstacle on this road or the next one the teacher drives.
+    const int next = next_of_ == road && next_road_ >= 0
+                         ? next_road_
+                         : (r.next.size() == 1 ? r.next.front().second : -1);
+    auto ahead = [&](const ObstacleOnRoad& o) {  // along the path from the car; NaN: not on it
+        if (o.road == road) return o.s_m - here.s_m;
+        if (o.road == next) return to_end + o.s_m;
+        return std::nan("");
+    };
+    const ObstacleOnRoad* pass = nullptr;
+    double pass_d = 0;
+    for (const ObstacleOnRoad& o : obstacles_) {
+        const double d = ahead(o);
+        if (t_s_ < o.appear_s || !(d >= -0.5 && d <= obstacle_within_m)) continue;
+        if (!pass || d < pass_d) pass = &o, pass_d = d;
+    }
+    if (!pass) return a;
+    a.kind = Alternatives::Kind::kObstacle;
+    a.distance_m = pass_d;
+    // As obstacle_offset decides: an obstacle off the centre is passed where the room is.
+    std::array<int, 2> sides{1, -1};
+    int n_sides = 2;
+    if (std::abs(pass->offset_m) > 0.1) sides[0] = pass->offset_m > 0 ? -1 : 1, n_sides = 1;
+    for (int i = 0; i < n_sides; ++i) {
+        double lateral = 0;
+        for (const ObstacleOnRoad& o : obstacles_) {
+            const double d = ahead(o);
+            if (t_s_ < o.appear_s || !(d >= -3 && d <= 8)) continue;
+            const int side = &o == pass ? sides[static_cast<std::size_t>(i)] : o.side;
+            const double clear = o.radius_m + sc_.car.width_m / 2 + 0.18;
+            lateral += pass_weight(d - ld) * (o.offset_m + side * clear);
+        }
+        a.steer_rad[static_cast<std::size_t>(a.count++)] =
+            pursuit_steer(car, along(sc_.roads, {road, next}, here.s_m + ld, lateral));
+    }
+    return a;
 }
 
 DriveCommand Teacher::lane_command(const Vehicle& car) {
@@ -207,11 +309,8 @@ DriveCommand Teacher::lane_command(const Vehicle& car) {
     target.x_m -= lateral * std::sin(target.heading_rad);
     target.y_m += lateral * std::cos(target.heading_rad);
 
-    const double dx = target.x_m - st.pose.x_m, dy = target.y_m - st.pose.y_m;
-    const double alpha = wrap_angle(std::atan2(dy, dx) - st.pose.heading_rad);
-    const double dist = std::max(0.2, std::hypot(dx, dy));
     DriveCommand c;
-    c.steer_rad = std::atan(2.0 * car.spec().wheelbase_m * std::sin(alpha) / dist);
+    c.steer_rad = pursuit_steer(car, target);
     c.speed_mps = spec_.speed_mps;
     if (max_k > 1e-6) c.speed_mps = std::min(c.speed_mps, std::sqrt(spec_.lat_accel_mps2 / max_k));
     if (dead_end)
@@ -271,6 +370,7 @@ void Teacher::update(double t_s, const Vehicle& car, const std::array<double, 2>
     }
 
     // Reaction delay: what the teacher decides now reaches the sticks a little later.
+    ideal_ = ideal;
     delay_[delay_head_] = ideal;
     delay_head_ = (delay_head_ + 1) % delay_.size();
     DriveCommand c = delay_[delay_head_];

@@ -182,5 +182,96 @@ TEST(SuiteTracks, ThePersonDrivesEveryTrackOfTheSuite) {
     }
 }
 
+// The right ways to steer at each frame (the peers dataset's labels, Simulation::alternatives) over
+// two laps: what kinds appear, how far ahead, and whether the teacher's own decision is one.
+struct AlternativesSeen {
+    int frames = 0, fork = 0, obstacle = 0, two = 0, left_above_right = 0, teacher_within = 0;
+    double max_fork_m = -1, max_obstacle_m = -1, min_obstacle_m = 1e9, max_spread_rad = 0;
+};
+AlternativesSeen watch_alternatives(const std::string& name) {
+    HostSimBoard::Devices d(shipped(name), "/tmp", false);
+    AlternativesSeen s;
+    while (d.sim.metrics().laps < 2 && d.sim.now_s() < 300) {
+        drive_one_frame(d);
+        const Alternatives& a = d.sim.alternatives();
+        ++s.frames;
+        if (a.kind == Alternatives::Kind::kNone) {
+            EXPECT_EQ(a.count, 0);
+            continue;
+        }
+        EXPECT_GE(a.count, 1);
+        (a.kind == Alternatives::Kind::kFork ? s.fork : s.obstacle)++;
+        if (a.kind == Alternatives::Kind::kFork) {
+            s.max_fork_m = std::max(s.max_fork_m, a.distance_m);
+        } else {
+            s.max_obstacle_m = std::max(s.max_obstacle_m, a.distance_m);
+            s.min_obstacle_m = std::min(s.min_obstacle_m, a.distance_m);
+        }
+        if (a.count == 2) {
+            ++s.two;
+            s.left_above_right += a.steer_rad[0] >= a.steer_rad[1] ? 1 : 0;
+            s.max_spread_rad = std::max(s.max_spread_rad, a.steer_rad[0] - a.steer_rad[1]);
+        }
+        // What the teacher decided (before its reaction delay and noise) is one of the ways.
+        const double steer = d.sim.teacher().last_ideal().steer_rad;
+        bool near = false;
+        for (int i = 0; i < a.count; ++i)
+            near = near || std::abs(steer - a.steer_rad[static_cast<std::size_t>(i)]) <= 1e-9;
+        s.teacher_within += near ? 1 : 0;
+    }
+    return s;
+}
+
+TEST(TeacherAlternatives, AForkAheadOffersBothBranchesAndTheTeacherTakesOne) {
+    const AlternativesSeen s = watch_alternatives("fork");
+    ASSERT_GT(s.fork, 60);  // about 6 m at 1.4 m/s and 30 fps, twice
+    EXPECT_EQ(s.obstacle, 0);
+    EXPECT_LE(s.max_fork_m, 6.0);
+    EXPECT_GT(s.max_fork_m, 5.5);
+    EXPECT_EQ(s.two, s.fork);  // a Y fork: two branches
+    // "left" comes first and steers further left (positive); near the split the two part by
+    // more than twice the 0.1 (stick units, 0.04 rad) a prediction may miss by, so that their
+    // average is right for neither.
+    EXPECT_EQ(s.left_above_right, s.two);
+    EXPECT_GT(s.max_spread_rad, 0.1);
+    EXPECT_EQ(s.teacher_within, s.fork);
+}
+
+TEST(TeacherAlternatives, AnObstacleAheadOffersTheSidesWithRoom) {
+    const AlternativesSeen s = watch_alternatives("obstacle");
+    ASSERT_GT(s.obstacle, 100);  // four obstacles, about 3.5 m each at 1.3 m/s, twice
+    EXPECT_EQ(s.fork, 0);
+    EXPECT_LE(s.max_obstacle_m, 3.0);
+    EXPECT_GE(s.min_obstacle_m, -0.5);
+    EXPECT_EQ(s.two, s.obstacle);  // centred obstacles: both sides
+    EXPECT_EQ(s.left_above_right, s.two);
+    EXPECT_GT(s.max_spread_rad, 0.1);
+    EXPECT_EQ(s.teacher_within, s.obstacle);
+}
+
+TEST(TeacherAlternatives, APlainRoadHasOneWay) {
+    const AlternativesSeen s = watch_alternatives("loop");
+    EXPECT_GT(s.frames, 1000);
+    EXPECT_EQ(s.fork + s.obstacle, 0);
+}
+
+TEST(TeacherAlternatives, AnObstacleOffTheCentreIsPassedOnItsRoomySideOnly) {
+    // The peers dataset's own track: its box stands 0.3 m left of the centre line.
+    // The one way offered there is the way the teacher takes.
+    HostSimBoard::Devices d(shipped("peers/holdout"), "/tmp", false);
+    int one_sided = 0, teacher_within = 0;
+    while (d.sim.metrics().laps < 1 && d.sim.now_s() < 120) {
+        drive_one_frame(d);
+        const Alternatives& a = d.sim.alternatives();
+        if (a.kind != Alternatives::Kind::kObstacle || a.count != 1) continue;
+        ++one_sided;
+        teacher_within +=
+            std::abs(d.sim.teacher().last_ideal().steer_rad - a.steer_rad[0]) <= 1e-9 ? 1 : 0;
+    }
+    EXPECT_GT(one_sided, 60);  // about 3.5 m at 1.3 m/s and 30 fps
+    EXPECT_EQ(teacher_within, one_sided);
+    EXPECT_EQ(d.sim.metrics().collisions, 0);
+}
+
 }  // namespace
 }  // namespace solar::host_sim::test

@@ -101,6 +101,9 @@ public:
     [[nodiscard]] const Vehicle& vehicle() const { return car_; }
     [[nodiscard]] Vehicle& vehicle() { return car_; }
     [[nodiscard]] const Teacher& teacher() const { return teacher_; }
+    // The right ways to steer at the last frame (its view, the teacher's state then): a fork's
+    // branches within kForkAheadM, an obstacle's sides within kObstacleAheadM.
+    [[nodiscard]] const Alternatives& alternatives() const { return alternatives_; }
     [[nodiscard]] std::optional<std::array<double, 2>> person() const;
     // Car poses, one per frame (capacity reserved for the scenario's duration).
     [[nodiscard]] const std::vector<Pose2>& path() const { return path_; }
@@ -118,6 +121,7 @@ private:
     Renderer renderer_;
     Vehicle car_;
     Teacher teacher_;
+    Alternatives alternatives_;
     RoadTracker tracker_;
     RoadPoint on_road_;  // where the tracker last put the car
     bool render_;

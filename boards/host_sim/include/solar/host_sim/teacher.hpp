@@ -45,6 +45,21 @@ struct DriveCommand {
     double speed_mps = 0;
 };
 
+// Where the road offers more than one right way to steer: the ideal steering (before reaction
+// delay and noise) towards each branch of a fork ahead, or round each passable side of an
+// obstacle ahead. The dataset of `solar bench peers` marks these frames multimodal.
+struct Alternatives {
+    enum class Kind : std::uint8_t { kNone = 0, kFork = 1, kObstacle = 2 };
+    Kind kind = Kind::kNone;
+    int count = 0;  // valid steering angles (an obstacle with room on one side only: 1)
+    std::array<double, 3> steer_rad{};
+    double distance_m = 0;  // along the path, to the fork's end or to the obstacle
+};
+
+// The steering dataset's multimodal segments (`solar bench peers`): a fork's end within this far
+// ahead, an obstacle within this far.
+inline constexpr double kForkAheadM = 6, kObstacleAheadM = 3;
+
 class Teacher {
 public:
     Teacher(const Scenario& sc, const Vehicle& car, std::uint64_t seed);
@@ -61,6 +76,12 @@ public:
     [[nodiscard]] bool watching() const { return safety_; }
     [[nodiscard]] int interventions() const { return interventions_; }
     [[nodiscard]] DriveCommand last_command() const { return out_; }
+    // The same before the reaction delay and the steering noise: what the teacher decided.
+    [[nodiscard]] DriveCommand last_ideal() const { return ideal_; }
+    // Alternatives from where the car is now: a fork whose end is within fork_within_m ahead,
+    // else the nearest obstacle from half a metre behind the car to obstacle_within_m ahead.
+    [[nodiscard]] Alternatives alternatives(const Vehicle& car, double fork_within_m,
+                                            double obstacle_within_m) const;
     // The calibrations the sticks are expressed in (also the sim servo's).
     [[nodiscard]] static hal::PulseCalibration stick_calibration() { return {}; }
 
@@ -73,6 +94,8 @@ private:
     [[nodiscard]] bool calm(const Vehicle& car, const std::array<double, 2>* person) const;
     [[nodiscard]] bool obstacle_ahead(const Vehicle& car) const;
     double obstacle_offset(double path_s_m, double car_path_s_m);
+    // How much of an obstacle's clearance the pursuit point takes, dt_m ahead of it.
+    [[nodiscard]] static double pass_weight(double dt_m);
     void keep_to_the_cars_side(const Vehicle& car);
 
     const Scenario& sc_;
@@ -94,7 +117,7 @@ private:
     std::vector<DriveCommand> delay_;  // reaction delay line (fixed size)
     std::size_t delay_head_ = 0;
     double noise_ = 0;  // Ornstein-Uhlenbeck steering noise
-    DriveCommand out_;
+    DriveCommand out_, ideal_;
     bool active_ = true;   // sticks drive the car (false: safety driver watching)
     bool safety_ = false;  // the teacher is the safety driver
     bool intervening_ = false;

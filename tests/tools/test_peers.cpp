@@ -1,0 +1,132 @@
+// `solar bench peers --tiny` as a user runs it: the dataset recorded with its multimodal frames
+// marked in the log index, every peer trained and scored on it, the report written (slow: sim).
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <set>
+#include <string>
+#include <vector>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+int run(const std::string& args) {
+    const int rc = std::system((std::string(SOLAR_CLI) + " " + args + " >/dev/null 2>&1").c_str());
+    return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+nlohmann::json read_json(const fs::path& p) {
+    std::ifstream f(p);
+    return nlohmann::json::parse(f);
+}
+
+// Index entries of one record type in NAME.sidx (drive log format, apps/drive/README.md).
+std::size_t index_entries(const fs::path& sidx, std::uint32_t type) {
+    std::ifstream f(sidx, std::ios::binary);
+    std::array<char, 16> header{};
+    f.read(header.data(), header.size());
+    EXPECT_EQ(std::string(header.data(), 4), "SIDX");
+    std::array<char, 24> e{};
+    std::size_t n = 0;
+    while (f.read(e.data(), e.size())) {
+        std::uint32_t t = 0;
+        std::memcpy(&t, e.data() + 16, 4);
+        n += t == type ? 1 : 0;
+    }
+    return n;
+}
+
+// One run (a minute and a half) checked twice over: the dataset, then the report.
+void check_dataset(const fs::path& out) {
+    const auto ds = read_json(out / "dataset" / "dataset.json");
+    ASSERT_EQ(ds["logs"].size(), 4u);  // fork and obstacle, train and test each
+    std::set<unsigned long long> train_seeds, test_seeds;
+    for (const auto& l : ds["logs"]) {
+        const auto n = l["multimodal_frames"].get<std::size_t>();
+        EXPECT_GT(n, 30u) << l.dump();
+        EXPECT_GT(l["frames"].get<std::size_t>(), 150u) << l.dump();
+        // One segment record (type 4) in the index per multimodal frame.
+        EXPECT_EQ(index_entries(out / "dataset" / (l["log"].get<std::string>() + ".sidx"), 4), n);
+        // The person, 0.1 s late and a little noisy, mostly steers one of the right ways.
+        EXPECT_GE(l["person_valid_share"].get<double>(), 0.75) << l.dump();
+        (l["role"] == "train" ? train_seeds : test_seeds)
+            .insert(l["seed"].get<unsigned long long>());
+    }
+    for (const auto s : test_seeds) EXPECT_EQ(train_seeds.count(s), 0u) << "a test seed trains";
+    // The logs stay drive logs: replay reads one (skipping the segments).
+    EXPECT_EQ(run("replay --quiet " + (out / "dataset" / "fork_train").string()), 0);
+}
+
+void check_report(const fs::path& out) {
+    const auto j = read_json(out / "report.json");
+    EXPECT_GT(j["dataset"]["test_multimodal_frames"].get<std::size_t>(), 50u);
+    std::set<std::string> names;
+    for (const auto& m : j["methods"]) {
+        const std::string name = m["name"];
+        names.insert(name);
+        ASSERT_TRUE(m["present"].get<bool>()) << name;
+        const double rmse = m["unimodal_rmse"], valid = m["multimodal_valid"];
+        EXPECT_TRUE(std::isfinite(rmse) && rmse > 0 && rmse < 1) << name;
+        EXPECT_TRUE(valid >= 0 && valid <= 1) << name;
+        EXPECT_GT(m["train_s"].get<double>(), 0) << name;
+        EXPECT_GT(m["predict_us"].get<double>(), 0) << name;
+        EXPECT_GT(m["model_bytes"].get<double>(), 0) << name;
+        if (m["kind"] == "online") {
+            EXPECT_GT(m["frame_us"].get<double>(), 0) << name;
+        }
+    }
+    EXPECT_EQ(names, (std::set<std::string>{"qhebb", "ridge", "rtrees", "knearest", "ann_mlp",
+                                            "cnn_offline", "cnn_online"}));
+    for (const char* k : {"qhebb_frame_us", "cnn_frame_us", "qhebb_update_bandwidth_ratio",
+                          "qhebb_multimodal_valid", "best_peer_multimodal_valid",
+                          "qhebb_unimodal_rmse", "best_peer_unimodal_rmse"})
+        EXPECT_GT(j[k].get<double>(), 0) << k;
+    // The cost curve: every method at both sizes, measured, and more samples cost more.
+    std::map<std::string, std::vector<double>> cost;
+    for (const auto& p : j["cost_curve"]) {
+        EXPECT_FALSE(p["extrapolated"].get<bool>()) << p.dump();
+        cost[p["method"]].push_back(p["train_s"]);
+    }
+    EXPECT_EQ(cost.size(), names.size());
+    for (const auto& [name, t] : cost) {
+        ASSERT_EQ(t.size(), 2u) << name;
+        EXPECT_GT(t[0], 0) << name;
+    }
+    EXPECT_GT(cost["qhebb"][1], cost["qhebb"][0]);
+    EXPECT_GT(cost["cnn_online"][1], cost["cnn_online"][0]);
+    for (const char* png : {"cost.png", "accuracy.png"})
+        EXPECT_FALSE(cv::imread((out / png).string()).empty()) << png;
+    std::ifstream md(out / "report.md");
+    const std::string text((std::istreambuf_iterator<char>(md)), std::istreambuf_iterator<char>());
+    EXPECT_NE(text.find("| cnn_online | online |"), std::string::npos);
+}
+
+TEST(PeersTiny, RecordsTheDatasetThenTrainsScoresAndReportsEveryPeer) {
+    const fs::path out = fs::temp_directory_path() / "solar_peers_tiny";
+    fs::remove_all(out);
+    ASSERT_EQ(run("bench peers --tiny --no-progress --out " + out.string()), 0);
+    check_dataset(out);
+    check_report(out);
+    fs::remove_all(out);
+}
+
+TEST(Peers, BadArgumentsAreRefusedWithAReason) {
+    EXPECT_NE(run("bench peers"), 0);  // --out is required
+    EXPECT_NE(run("bench peers --out /tmp/solar_peers_bad --dataset /nonexistent"), 0);
+    EXPECT_NE(run("bench peers --out /tmp/solar_peers_bad --epochs 0"), 0);
+    fs::remove_all("/tmp/solar_peers_bad");
+}
+
+}  // namespace
