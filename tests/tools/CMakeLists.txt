@@ -23,5 +23,6 @@ if(SOLAR_WITH_TORCH)
     LIBS nlohmann_json::nlohmann_json opencv_core opencv_imgcodecs
     LABELS sim)
   target_compile_definitions(test_peers PRIVATE SOLAR_CLI="$<TARGET_FILE:solar>")
+  target_include_directories(test_peers PRIVATE ${PROJECT_SOURCE_DIR}/tools)
   add_dependencies(test_peers solar)
 endif()

@@ -1,6 +1,7 @@
 // The drive app's learner as the car runs it on a frame, for the offline tools: features,
 // then the steering the car would take (qHebb modes, the strongest chosen without a route
-// prior, refined by the local regression), then, for a lesson, the person's sticks learned.
+// prior, refined by the local regression; drive() adds the throttle and the self-assessment, as
+// the drive loop's predict does), then, for a lesson, the person's sticks learned.
 #pragma once
 
 #include <algorithm>
@@ -15,6 +16,8 @@ namespace solar::cli {
 class CarLearner {
 public:
     explicit CarLearner(drive::Brain& brain) noexcept : b_(brain) { b_.reset(); }
+    // An empty model again (a car that has learnt nothing).
+    void forget() noexcept { b_.reset(); }
 
     // Features of the frame; false when it gives none (no steering, no lesson from it).
     bool see(const features::ImageView& frame, int roi_top_row) noexcept {
@@ -41,11 +44,28 @@ public:
                                throttle_enc_.encode(std::clamp(stick_throttle, 0.f, 1.f))));
         b_.regression.train(b_.thumb(), target, uo);
     }
+    // All the car predicts from the last frame seen: the steering (returned), the throttle and
+    // the self-assessment of the steering (throttle(), match()).
+    [[nodiscard]] std::optional<float> drive() noexcept {
+        const std::optional<float> s = steer();
+        if (!s) return s;
+        channels::Dense<float, drive::config::kThrottleChannels> ut;
+        if (b_.throttle.predict(b_.features.input, ut)) {
+            const auto ts = learn::select_mode<1>(throttle_enc_.layout(), ut);
+            if (ts.ok()) throttle_ = std::clamp(static_cast<float>(ts.mode().value), 0.f, 1.f);
+        }
+        match_ = b_.steer.match(b_.features.input,
+                                learn::output_from<float, kSteer>(steer_enc_.encode(*s)));
+        return s;
+    }
+    [[nodiscard]] float throttle() const noexcept { return throttle_; }
+    [[nodiscard]] float match() const noexcept { return match_; }
     [[nodiscard]] drive::Brain& brain() noexcept { return b_; }
 
 private:
     static constexpr int kSteer = drive::config::kSteerChannels;
     drive::Brain& b_;
+    float throttle_ = 0, match_ = 0;
     channels::Encoder<channels::Cos2Basis, drive::config::SteerLayout> steer_enc_{
         drive::config::SteerLayout(drive::config::kSteerLo, drive::config::kSteerHi)};
     channels::Encoder<channels::Cos2Basis, drive::config::ThrottleLayout> throttle_enc_{

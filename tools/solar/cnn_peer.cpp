@@ -59,7 +59,8 @@ struct CnnPeer::Impl {
             torch::from_blob(y.data(), {static_cast<long>(batch.size()), 2}, torch::kFloat32);
         net->train();
         adam->zero_grad();
-        const auto loss = torch::mse_loss(net->forward(images(rgb)), target);
+        // Keras' loss for two outputs: the sum of their mean squared errors.
+        const auto loss = 2 * torch::mse_loss(net->forward(images(rgb)), target);
         loss.backward();
         adam->step();
     }

@@ -102,7 +102,7 @@ std::vector<DatasetLog> make_dataset(const DatasetOptions& o, std::string& error
                     ++log.multimodal;
                     log.person_valid += person_ok ? 1 : 0;
                 }
-                const int pct = static_cast<int>(100 * sim.now_s() / teach_s);
+                const int pct = std::min(100, static_cast<int>(100 * sim.now_s() / teach_s + 0.5));
                 if (o.progress && pct != shown && pct <= 100) {
                     shown = pct;
                     std::cerr << fmt::format(

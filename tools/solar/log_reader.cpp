@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 
 #include <array>
+#include <cmath>
 #include <cstring>
 #include <fstream>
 #include <iostream>
@@ -121,8 +122,12 @@ bool walk_drive_log(const std::string& path, bool progress, const LogStepFn& fn,
             ++info.can_frames;
         } else if (e.type == static_cast<std::uint32_t>(dl::RecordType::kSegment)) {
             dl::SegmentEntry g;
-            if (e.bytes != sizeof(g) || !logf.read(reinterpret_cast<char*>(&g), sizeof(g)) ||
-                g.count > g.valid_steer.size()) {
+            const bool read =
+                e.bytes == sizeof(g) && logf.read(reinterpret_cast<char*>(&g), sizeof(g));
+            bool finite = true;
+            for (const float v : g.valid_steer) finite = finite && std::isfinite(v);
+            if (!read || (g.kind != 1 && g.kind != 2) || g.count == 0 ||
+                g.count > g.valid_steer.size() || !finite) {
                 ++info.bad_records;
                 continue;
             }

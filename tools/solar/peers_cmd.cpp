@@ -33,6 +33,7 @@
 #include "dataset.hpp"
 #include "log_reader.hpp"
 #include "machine.hpp"
+#include "peers_score.hpp"
 #include "plot/plot.hpp"
 
 namespace solar::cli {
@@ -160,46 +161,49 @@ bool load(const std::string& dir, const nlohmann::json& manifest, Data& d, bool 
 
 // ---- Scoring --------------------------------------------------------------------------
 
+// The protocol: per scenario, every method learns from its training log alone (the online
+// ones in one pass, in the order the person drove) and is then tested on its test log, as a
+// car taught on a track then drives it; the scores pool the test frames of every scenario.
+struct Split {
+    std::string scenario;
+    std::vector<std::size_t> train, test;  // sample indices, in log order
+};
+std::vector<Split> splits_of(const Data& d) {
+    std::vector<Split> out;
+    for (std::size_t i = 0; i < d.samples.size(); ++i) {
+        const Sample& s = d.samples[i];
+        auto it = std::find_if(out.begin(), out.end(),
+                               [&](const Split& sp) { return sp.scenario == s.scenario; });
+        if (it == out.end()) it = out.insert(out.end(), Split{s.scenario, {}, {}});
+        (s.train ? it->train : it->test).push_back(i);
+    }
+    return out;
+}
+
 struct Method {
     std::string name, kind;  // kind: "online" (one pass, learning as it drives) or "batch"
     bool present = true;
     std::string absent_why;
-    double train_s = 0;  // all of its training
+    double train_s = 0;    // all of its training, every scenario
+    double predict_s = 0;  // all of its test predictions
     double train_per_sample_us = 0;
-    double predict_us = 0;  // per test frame
-    double frame_us = 0;    // online: per training frame, prediction and update
-    std::size_t model_bytes = 0;
+    double predict_us = 0;        // per test frame (prediction alone: features precomputed)
+    double frame_us = 0;          // online: per training frame, features, prediction, update
+    std::size_t model_bytes = 0;  // the largest of its per-scenario models
     nlohmann::json params = nlohmann::json::object();
-    std::vector<float> pred;  // per test sample
-    double unimodal_rmse = 0, multimodal_valid = 0, fork_valid = 0, obstacle_valid = 0;
+    std::vector<float> pred;  // per sample (test samples only)
+    Score score;
 };
 
-constexpr float kValidWithin = 0.1f;  // a prediction this close to a right value is valid
-
-[[nodiscard]] bool valid(const Sample& s, float p) {
-    for (int i = 0; i < s.count; ++i)
-        if (std::abs(p - s.valid[static_cast<std::size_t>(i)]) <= kValidWithin) return true;
-    return false;
-}
-
 void score(const Data& d, Method& m) {
-    double se = 0, n = 0;
-    std::array<double, 3> ok{}, all{};
-    for (std::size_t t = 0; t < d.test.size(); ++t) {
-        const Sample& s = d.samples[d.test[t]];
-        const float p = m.pred[t];
-        if (s.kind == 0) {
-            se += std::pow(p - s.steer, 2), n += 1;
-        } else {
-            const auto k = static_cast<std::size_t>(s.kind);
-            all[k] += 1, all[0] += 1;
-            if (valid(s, p)) ok[k] += 1, ok[0] += 1;
-        }
+    std::vector<ScoredFrame> frames;
+    std::vector<float> preds;
+    for (const std::size_t i : d.test) {
+        const Sample& s = d.samples[i];
+        frames.push_back({s.steer, s.kind, s.count, s.valid});
+        preds.push_back(m.pred[i]);
     }
-    m.unimodal_rmse = n > 0 ? std::sqrt(se / n) : 0;
-    m.multimodal_valid = all[0] > 0 ? ok[0] / all[0] : 0;
-    m.fork_valid = all[1] > 0 ? ok[1] / all[1] : 0;
-    m.obstacle_valid = all[2] > 0 ? ok[2] / all[2] : 0;
+    m.score = cli::score(frames, preds);
 }
 
 // ---- The methods --------------------------------------------------------------------
@@ -213,7 +217,7 @@ struct Options {
     std::uint64_t seed = 1;
 };
 
-// The train samples' steering as a column.
+// The samples' steering as a column, their features as rows.
 Eigen::VectorXf steer_of(const Data& d, const std::vector<std::size_t>& idx) {
     Eigen::VectorXf y(static_cast<Eigen::Index>(idx.size()));
     for (std::size_t i = 0; i < idx.size(); ++i)
@@ -246,15 +250,25 @@ struct Standard {
     }
 };
 
-// Every fifth training sample validates a peer's hyper-parameter; the rest fit it.
+// The last fifth of a training log validates a peer's hyper-parameter, the rest fits it (a
+// contiguous stretch: neighbouring frames at 30 a second are near copies of each other).
 void split(const std::vector<std::size_t>& train, std::vector<std::size_t>& fit,
            std::vector<std::size_t>& val) {
-    for (std::size_t i = 0; i < train.size(); ++i) (i % 5 == 4 ? val : fit).push_back(train[i]);
+    const std::size_t cut = train.size() - train.size() / 5;
+    fit.assign(train.begin(), train.begin() + static_cast<std::ptrdiff_t>(cut));
+    val.assign(train.begin() + static_cast<std::ptrdiff_t>(cut), train.end());
 }
 
 double rmse(const Eigen::VectorXf& p, const Eigen::VectorXf& y) {
     return std::sqrt(static_cast<double>((p - y).squaredNorm()) /
                      static_cast<double>(std::max<Eigen::Index>(1, y.size())));
+}
+
+// Predicts every test frame of the split with `one` (a sample index -> steering), timed.
+void predict_each(const Split& sp, Method& m, const std::function<float(std::size_t)>& one) {
+    const auto t0 = Clock::now();
+    for (const std::size_t i : sp.test) m.pred[i] = std::clamp(one(i), -1.f, 1.f);
+    m.predict_s += seconds_since(t0);
 }
 
 // Ridge regression with a bias: (XᵀX + λI) w = Xᵀy in double, λ chosen on the validation part.
@@ -274,34 +288,30 @@ struct Ridge {
     }
 };
 
-void run_ridge(const Data& d, Method& m, bool progress) {
-    Progress bar("ridge", 6, progress);
+void run_ridge(const Data& d, const Split& sp, Method& m) {
     std::vector<std::size_t> fit, val;
-    split(d.train, fit, val);
+    split(sp.train, fit, val);
     const Standard st(rows_of(d, fit));
     const Eigen::MatrixXf xf = st(rows_of(d, fit)), xv = st(rows_of(d, val));
     const Eigen::VectorXf yf = steer_of(d, fit), yv = steer_of(d, val);
     double best = std::numeric_limits<double>::infinity(), lambda = 1;
-    int step = 0;
     for (const double l : {1.0, 10.0, 100.0, 1000.0, 10000.0}) {
         Ridge r;
         r.fit(xf, yf, l);
         const double e = rmse(r.predict(xv), yv);
         if (e < best) best = e, lambda = l;
-        bar.tick(static_cast<std::size_t>(++step));
     }
     const auto t0 = Clock::now();
-    const Standard all(rows_of(d, d.train));
+    const Standard all(rows_of(d, sp.train));
     Ridge r;
-    r.fit(all(rows_of(d, d.train)), steer_of(d, d.train), lambda);
-    m.train_s = seconds_since(t0);
-    bar.tick(6);
-    const auto t1 = Clock::now();
-    const Eigen::VectorXf p = r.predict(all(rows_of(d, d.test)));
-    m.predict_us = 1e6 * seconds_since(t1) / static_cast<double>(d.test.size());
-    m.pred.assign(p.data(), p.data() + p.size());
-    m.params = {{"lambda", lambda}, {"validation_rmse", best}};
-    m.model_bytes = static_cast<std::size_t>(3 * kDense + 1) * sizeof(float);
+    r.fit(all(rows_of(d, sp.train)), steer_of(d, sp.train), lambda);
+    m.train_s += seconds_since(t0);
+    predict_each(sp, m, [&](std::size_t i) {
+        return r.predict(all(d.x.row(static_cast<Eigen::Index>(i))))(0);
+    });
+    m.params["lambda_" + sp.scenario] = lambda;
+    m.model_bytes =
+        std::max(m.model_bytes, static_cast<std::size_t>(3 * kDense + 1) * sizeof(float));
 }
 
 cv::Mat as_cv(const Eigen::MatrixXf& x) {
@@ -315,6 +325,10 @@ cv::Mat as_cv(const Eigen::VectorXf& y) {
     for (int i = 0; i < m.rows; ++i) m.at<float>(i) = y(i);
     return m;
 }
+cv::Mat row_cv(const Data& d, std::size_t i, const Standard* st = nullptr) {
+    const Eigen::MatrixXf r = d.x.row(static_cast<Eigen::Index>(i));
+    return as_cv(st ? (*st)(r) : r);
+}
 
 // OpenCV's random forest: 50 trees to depth 12, √d features tried per split (its default).
 cv::Ptr<cv::ml::RTrees> forest() {
@@ -326,34 +340,32 @@ cv::Ptr<cv::ml::RTrees> forest() {
     rt->setTermCriteria({cv::TermCriteria::MAX_ITER, 50, 0});
     return rt;
 }
-void run_forest(const Data& d, Method& m, bool progress) {
-    Progress bar("opencv rtrees", 2, progress);
+void run_forest(const Data& d, const Split& sp, Method& m) {
     auto rt = forest();
     const auto t0 = Clock::now();
-    rt->train(cv::ml::TrainData::create(as_cv(rows_of(d, d.train)), cv::ml::ROW_SAMPLE,
-                                        as_cv(steer_of(d, d.train))));
-    m.train_s = seconds_since(t0);
-    bar.tick(1);
-    const cv::Mat xt = as_cv(rows_of(d, d.test));
-    const auto t1 = Clock::now();
-    for (int i = 0; i < xt.rows; ++i)
-        m.pred.push_back(std::clamp(rt->predict(xt.row(i)), -1.f, 1.f));
-    m.predict_us = 1e6 * seconds_since(t1) / static_cast<double>(xt.rows);
-    bar.tick(2);
-    m.model_bytes = rt->getNodes().size() * sizeof(cv::ml::DTrees::Node) +
-                    rt->getSplits().size() * sizeof(cv::ml::DTrees::Split);
+    rt->train(cv::ml::TrainData::create(as_cv(rows_of(d, sp.train)), cv::ml::ROW_SAMPLE,
+                                        as_cv(steer_of(d, sp.train))));
+    m.train_s += seconds_since(t0);
+    predict_each(sp, m, [&](std::size_t i) { return rt->predict(row_cv(d, i)); });
+    m.model_bytes =
+        std::max(m.model_bytes, rt->getNodes().size() * sizeof(cv::ml::DTrees::Node) +
+                                    rt->getSplits().size() * sizeof(cv::ml::DTrees::Split));
     m.params = {{"trees", 50}, {"max_depth", 12}, {"min_sample_count", 5}};
 }
 
 // OpenCV's k nearest neighbours (brute force, the mean of the k responses), k on validation.
-void run_knn(const Data& d, Method& m, bool progress) {
-    Progress bar("opencv knearest", 3, progress);
-    std::vector<std::size_t> fit, val;
-    split(d.train, fit, val);
-    const Standard st(rows_of(d, fit));
+cv::Ptr<cv::ml::KNearest> neighbours(int k) {
     auto kn = cv::ml::KNearest::create();
     kn->setIsClassifier(false);
     kn->setAlgorithmType(cv::ml::KNearest::BRUTE_FORCE);
+    kn->setDefaultK(k);
+    return kn;
+}
+void run_knn(const Data& d, const Split& sp, Method& m) {
+    std::vector<std::size_t> fit, val;
+    split(sp.train, fit, val);
+    const Standard st(rows_of(d, fit));
+    auto kn = neighbours(1);
     kn->train(cv::ml::TrainData::create(as_cv(st(rows_of(d, fit))), cv::ml::ROW_SAMPLE,
                                         as_cv(steer_of(d, fit))));
     const std::array<int, 4> ks{1, 3, 5, 10};
@@ -365,32 +377,26 @@ void run_knn(const Data& d, Method& m, bool progress) {
     for (const int k : ks) {
         Eigen::VectorXf p(yv.size());
         for (int i = 0; i < neigh.rows; ++i) {
-            float s = 0;
-            for (int j = 0; j < k; ++j) s += neigh.at<float>(i, j);
-            p(i) = s / static_cast<float>(k);
+            float sum = 0;
+            for (int j = 0; j < k; ++j) sum += neigh.at<float>(i, j);
+            p(i) = sum / static_cast<float>(k);
         }
         const double e = rmse(p, yv);
         if (e < best) best = e, k_best = k;
     }
-    bar.tick(1);
-    const Standard all(rows_of(d, d.train));
+    const Standard all(rows_of(d, sp.train));
     const auto t0 = Clock::now();
-    kn = cv::ml::KNearest::create();
-    kn->setIsClassifier(false);
-    kn->setAlgorithmType(cv::ml::KNearest::BRUTE_FORCE);
-    kn->setDefaultK(k_best);
-    kn->train(cv::ml::TrainData::create(as_cv(all(rows_of(d, d.train))), cv::ml::ROW_SAMPLE,
-                                        as_cv(steer_of(d, d.train))));
-    m.train_s = seconds_since(t0);
-    bar.tick(2);
-    const cv::Mat xt = as_cv(all(rows_of(d, d.test)));
-    const auto t1 = Clock::now();
-    kn->findNearest(xt, k_best, res);
-    m.predict_us = 1e6 * seconds_since(t1) / static_cast<double>(xt.rows);
-    for (int i = 0; i < res.rows; ++i) m.pred.push_back(std::clamp(res.at<float>(i), -1.f, 1.f));
-    bar.tick(3);
-    m.model_bytes = d.train.size() * (kDense + 1) * sizeof(float);
-    m.params = {{"k", k_best}, {"validation_rmse", best}};
+    kn = neighbours(k_best);
+    kn->train(cv::ml::TrainData::create(as_cv(all(rows_of(d, sp.train))), cv::ml::ROW_SAMPLE,
+                                        as_cv(steer_of(d, sp.train))));
+    m.train_s += seconds_since(t0);
+    predict_each(sp, m, [&](std::size_t i) {
+        cv::Mat r;
+        kn->findNearest(row_cv(d, i, &all), k_best, r);
+        return r.at<float>(0);
+    });
+    m.model_bytes = std::max(m.model_bytes, sp.train.size() * (kDense + 1) * sizeof(float));
+    m.params["k_" + sp.scenario] = k_best;
 }
 
 // OpenCV's multilayer perceptron: d-64-1, symmetric sigmoid, RPROP for 300 iterations.
@@ -402,92 +408,82 @@ cv::Ptr<cv::ml::ANN_MLP> perceptron() {
     mlp->setTermCriteria({cv::TermCriteria::MAX_ITER + cv::TermCriteria::EPS, 300, 1e-6});
     return mlp;
 }
-void run_mlp(const Data& d, Method& m, bool progress) {
-    Progress bar("opencv ann_mlp", 2, progress);
-    const Standard all(rows_of(d, d.train));
+void run_mlp(const Data& d, const Split& sp, Method& m) {
+    const Standard all(rows_of(d, sp.train));
     auto mlp = perceptron();
     const auto t0 = Clock::now();
-    mlp->train(cv::ml::TrainData::create(as_cv(all(rows_of(d, d.train))), cv::ml::ROW_SAMPLE,
-                                         as_cv(steer_of(d, d.train))));
-    m.train_s = seconds_since(t0);
-    bar.tick(1);
-    const cv::Mat xt = as_cv(all(rows_of(d, d.test)));
-    const auto t1 = Clock::now();
-    cv::Mat out;
-    for (int i = 0; i < xt.rows; ++i) {
-        mlp->predict(xt.row(i), out);
-        m.pred.push_back(std::clamp(out.at<float>(0), -1.f, 1.f));
-    }
-    m.predict_us = 1e6 * seconds_since(t1) / static_cast<double>(xt.rows);
-    bar.tick(2);
+    mlp->train(cv::ml::TrainData::create(as_cv(all(rows_of(d, sp.train))), cv::ml::ROW_SAMPLE,
+                                         as_cv(steer_of(d, sp.train))));
+    m.train_s += seconds_since(t0);
+    predict_each(sp, m, [&](std::size_t i) {
+        cv::Mat out;
+        mlp->predict(row_cv(d, i, &all), out);
+        return out.at<float>(0);
+    });
     std::size_t w = 0;
     for (int l = 1; l < 3; ++l) w += mlp->getWeights(l).total();
-    m.model_bytes = w * sizeof(double);
+    m.model_bytes = std::max(m.model_bytes, w * sizeof(double));
     m.params = {{"layers", {kDense, 64, 1}},
                 {"activation", "sigmoid_sym"},
                 {"train", "rprop"},
                 {"iterations", 300}};
 }
 
-// qHebb/SOLAR as the car runs it: on each training frame the features, the car's steering,
-// then the lesson (both learners and the regression); the test frames are only predicted.
-void run_qhebb(const Data& d, Method& m, double& bandwidth_ratio, bool progress) {
-    CarLearner car(g_peers_brain);
-    {
-        Progress bar("qhebb (online)", d.train.size(), progress);
-        double see_s = 0, steer_s = 0, learn_s = 0;  // the frame's parts
-        for (std::size_t i = 0; i < d.train.size(); ++i) {
-            const Sample& s = d.samples[d.train[i]];
-            const auto t0 = Clock::now();
-            const bool seen = car.see(d.view(d.train[i]), d.roi_top_row);
-            const auto t1 = Clock::now();
-            if (seen) (void)car.steer();
-            const auto t2 = Clock::now();
-            if (seen) car.learn(s.steer, s.throttle);
-            const auto t3 = Clock::now();
-            see_s += std::chrono::duration<double>(t1 - t0).count();
-            steer_s += std::chrono::duration<double>(t2 - t1).count();
-            learn_s += std::chrono::duration<double>(t3 - t2).count();
-            bar.tick(i + 1);
-        }
-        m.train_s = see_s + steer_s + learn_s;
-        const double n = static_cast<double>(d.train.size());
-        m.params["features_us"] = 1e6 * see_s / n;
-        m.params["steer_us"] = 1e6 * steer_s / n;
-        m.params["lesson_us"] = 1e6 * learn_s / n;
+// qHebb/SOLAR as the car runs it: on each training frame the features, the car's prediction
+// (steering, throttle, self-assessment), then the lesson (both learners and the regression);
+// the test frames are predicted only. Returns the car learner for the bandwidth figure.
+struct QhebbParts {
+    double features_s = 0, predict_s = 0, lesson_s = 0, test_features_s = 0;
+    std::size_t frames = 0, test_frames = 0;
+};
+void run_qhebb(const Data& d, const Split& sp, Method& m, QhebbParts& parts, CarLearner& car,
+               bool progress) {
+    car.forget();
+    Progress bar("qhebb " + sp.scenario, sp.train.size(), progress);
+    for (std::size_t n = 0; n < sp.train.size(); ++n) {
+        const std::size_t i = sp.train[n];
+        const auto t0 = Clock::now();
+        const bool seen = car.see(d.view(i), d.roi_top_row);
+        const auto t1 = Clock::now();
+        if (seen) (void)car.drive();
+        const auto t2 = Clock::now();
+        if (seen) car.learn(d.samples[i].steer, d.samples[i].throttle);
+        const auto t3 = Clock::now();
+        parts.features_s += std::chrono::duration<double>(t1 - t0).count();
+        parts.predict_s += std::chrono::duration<double>(t2 - t1).count();
+        parts.lesson_s += std::chrono::duration<double>(t3 - t2).count();
+        bar.tick(n + 1);
     }
-    m.frame_us = 1e6 * m.train_s / static_cast<double>(d.train.size());
-    m.train_per_sample_us = m.frame_us;
-    const auto t1 = Clock::now();
-    for (const std::size_t i : d.test) {
-        std::optional<float> p;
-        if (car.see(d.view(i), d.roi_top_row)) p = car.steer();
-        m.pred.push_back(p.value_or(0.f));
+    parts.frames += sp.train.size();
+    for (const std::size_t i : sp.test) {
+        const auto t0 = Clock::now();
+        const bool seen = car.see(d.view(i), d.roi_top_row);
+        const auto t1 = Clock::now();
+        const std::optional<float> p = seen ? car.drive() : std::nullopt;
+        m.predict_s += seconds_since(t1);
+        parts.test_features_s += std::chrono::duration<double>(t1 - t0).count();
+        m.pred[i] = p.value_or(0.f);
     }
-    m.predict_us = 1e6 * seconds_since(t1) / static_cast<double>(d.test.size());
-    m.model_bytes =
-        sizeof(cfg::SteerLearner) + sizeof(cfg::ThrottleLearner) + sizeof(cfg::SteerRegression);
-    m.params["steer_channels"] = cfg::kSteerChannels;
-    m.params["inputs"] = cfg::kInputs;
-    m.params["q"] = car.brain().steer.params().q;
-    m.params["gamma"] = car.brain().steer.params().gamma;
+    parts.test_frames += sp.test.size();
+}
 
-    // The steering update against the bandwidth reference (as solar-bench-drive's
-    // BM_LessonSteer): the last test frame's input, the bytes it touches, STREAM's triad over
-    // the learner's size, in this run.
+// The steering update against the bandwidth reference, as solar-bench-drive's BM_LessonSteer:
+// the car's last input, the bytes the update touches, STREAM's triad over the learner's size.
+double update_bandwidth_ratio(CarLearner& car, nlohmann::json& params) {
     const channels::Encoder<channels::Cos2Basis, cfg::SteerLayout> enc(
         cfg::SteerLayout(cfg::kSteerLo, cfg::kSteerHi));
     const auto u = learn::output_from<float, cfg::kSteerChannels>(enc.encode(0.1f));
     const auto& v = car.brain().features.input;
     const double bytes = bench::qhebb_update_traffic<cfg::kSteerChannels, float>(v, u).bytes();
     constexpr int kUpdates = 300;
-    const auto t2 = Clock::now();
+    const auto t0 = Clock::now();
     for (int i = 0; i < kUpdates; ++i) car.brain().steer.update(v, u);
-    const double achieved = bytes * kUpdates / seconds_since(t2) / 1e9;
-    bandwidth_ratio =
-        achieved / bench::stream_gbps(bench::Stream::kTriad, sizeof(cfg::SteerLearner));
-    m.params["update_touched_bytes"] = bytes;
-    m.params["update_achieved_GBps"] = achieved;
+    const double achieved = bytes * kUpdates / seconds_since(t0) / 1e9;
+    const double triad = bench::stream_gbps(bench::Stream::kTriad, sizeof(cfg::SteerLearner));
+    params["update_touched_bytes"] = bytes;
+    params["update_achieved_GBps"] = achieved;
+    params["triad_GBps"] = triad;
+    return achieved / triad;
 }
 
 std::vector<CnnSample> cnn_samples(const Data& d, const std::vector<std::size_t>& idx) {
@@ -496,39 +492,37 @@ std::vector<CnnSample> cnn_samples(const Data& d, const std::vector<std::size_t>
         s.push_back({d.image(i), d.samples[i].steer, d.samples[i].throttle});
     return s;
 }
-void cnn_predict(const Data& d, CnnPeer& cnn, Method& m) {
-    const auto t0 = Clock::now();
-    for (const std::size_t i : d.test) m.pred.push_back(cnn.predict(d.image(i)));
-    m.predict_us = 1e6 * seconds_since(t0) / static_cast<double>(d.test.size());
+void cnn_done(const Split& sp, const Data& d, CnnPeer& cnn, Method& m, const Options& o) {
+    predict_each(sp, m, [&](std::size_t i) { return cnn.predict(d.image(i)); });
     m.model_bytes = cnn.parameter_bytes();
+    m.params = {{"epochs", o.epochs},
+                {"batch", o.batch},
+                {"optimizer", "adam, lr 1e-3 (DonkeyCar's)"},
+                {"loss", "sum of the two outputs' mean squared errors"},
+                {"threads", 1},
+                {"adam_state_bytes", 2 * cnn.parameter_bytes()}};
 }
-void run_cnn_offline(const Data& d, const Options& o, Method& m) {
+void run_cnn_offline(const Data& d, const Split& sp, const Options& o, Method& m) {
     CnnPeer cnn(d.width, d.height, o.seed);
-    const auto s = cnn_samples(d, d.train);
+    const auto s = cnn_samples(d, sp.train);
     const auto t0 = Clock::now();
     cnn.train(s, o.epochs, o.batch, o.progress);
-    m.train_s = seconds_since(t0);
-    cnn_predict(d, cnn, m);
-    m.params = {
-        {"epochs", o.epochs}, {"batch", o.batch}, {"optimizer", "adam 1e-3"}, {"threads", 1}};
+    m.train_s += seconds_since(t0);
+    cnn_done(sp, d, cnn, m, o);
 }
-void run_cnn_online(const Data& d, const Options& o, Method& m) {
+void run_cnn_online(const Data& d, const Split& sp, const Options& o, Method& m) {
     CnnPeer cnn(d.width, d.height, o.seed);
-    const auto s = cnn_samples(d, d.train);
-    {
-        Progress bar("cnn (online)", s.size(), o.progress);
-        const auto t0 = Clock::now();
-        for (std::size_t i = 0; i < s.size(); ++i) {
-            (void)cnn.predict(s[i].rgb);  // what it would steer, then one step on the frame
-            cnn.step(s[i]);
-            bar.tick(i + 1);
-        }
-        m.train_s = seconds_since(t0);
+    const auto s = cnn_samples(d, sp.train);
+    Progress bar("cnn online " + sp.scenario, s.size(), o.progress);
+    const auto t0 = Clock::now();
+    for (std::size_t i = 0; i < s.size(); ++i) {
+        (void)cnn.predict(s[i].rgb);  // what it would steer, then one step on the frame
+        cnn.step(s[i]);
+        bar.tick(i + 1);
     }
-    m.frame_us = 1e6 * m.train_s / static_cast<double>(s.size());
-    m.train_per_sample_us = m.frame_us;
-    cnn_predict(d, cnn, m);
-    m.params = {{"batch", 1}, {"optimizer", "adam 1e-3"}, {"threads", 1}};
+    m.train_s += seconds_since(t0);
+    cnn_done(sp, d, cnn, m, o);
+    m.params["batch"] = 1;
 }
 
 // ---- Cost against the number of samples ----------------------------------------------
@@ -537,7 +531,7 @@ struct CostPoint {
     std::string method;
     std::size_t n = 0;
     double train_s = 0;
-    bool extrapolated = false;  // predicted over the budget: linear from the last measured point
+    bool extrapolated = false;  // predicted over the budget along the measured growth, not run
 };
 
 std::vector<CostPoint> cost_curve(const Data& d, const Options& o) {
@@ -585,21 +579,33 @@ std::vector<CostPoint> cost_curve(const Data& d, const Options& o) {
     Progress bar("cost against samples", methods.size() * o.curve.size(), o.progress);
     std::size_t done = 0;
     for (const auto& [name, train] : methods) {
-        const CostPoint* last = nullptr;
+        std::vector<CostPoint> measured;  // this method's, in order
         for (const std::size_t n : o.curve) {
             CostPoint p{name, n, 0, false};
-            const double predicted =
-                last ? last->train_s * static_cast<double>(n) / static_cast<double>(last->n) : 0;
-            if (last && predicted > o.curve_budget_s) {
+            // The growth so far: the log-log slope of the last two measured points (linear
+            // from one point alone).
+            double predicted = 0;
+            if (!measured.empty()) {
+                const CostPoint& b = measured.back();
+                double slope = 1;
+                if (measured.size() >= 2) {
+                    const CostPoint& a = measured[measured.size() - 2];
+                    slope = std::log(b.train_s / a.train_s) /
+                            std::log(static_cast<double>(b.n) / static_cast<double>(a.n));
+                }
+                predicted =
+                    b.train_s * std::pow(static_cast<double>(n) / static_cast<double>(b.n), slope);
+            }
+            if (!measured.empty() && predicted > o.curve_budget_s) {
                 p.train_s = predicted, p.extrapolated = true;
             } else {
                 const auto idx = cycled(d.train, n);
                 const auto t0 = Clock::now();
                 train(idx);
                 p.train_s = seconds_since(t0);
+                measured.push_back(p);
             }
             pts.push_back(p);
-            if (!p.extrapolated) last = &pts.back();
             bar.tick(++done);
         }
     }
@@ -613,10 +619,10 @@ nlohmann::json method_json(const Method& m) {
     return {{"name", m.name},
             {"kind", m.kind},
             {"present", true},
-            {"unimodal_rmse", m.unimodal_rmse},
-            {"multimodal_valid", m.multimodal_valid},
-            {"fork_valid", m.fork_valid},
-            {"obstacle_valid", m.obstacle_valid},
+            {"unimodal_rmse", m.score.unimodal_rmse},
+            {"multimodal_valid", m.score.multimodal_valid},
+            {"fork_valid", m.score.fork_valid},
+            {"obstacle_valid", m.score.obstacle_valid},
             {"train_s", m.train_s},
             {"train_per_sample_us", m.train_per_sample_us},
             {"frame_us", m.frame_us},
@@ -657,8 +663,8 @@ void write_plots(const std::string& out, const std::vector<Method>& methods,
     double x = 0;
     for (const Method& m : methods) {
         if (!m.present) continue;
-        valid.series.push_back({m.name, {x}, {m.multimodal_valid}, true, 0.8});
-        err.series.push_back({m.name, {x}, {m.unimodal_rmse}, true, 0.8});
+        valid.series.push_back({m.name, {x}, {m.score.multimodal_valid}, true, 0.8});
+        err.series.push_back({m.name, {x}, {m.score.unimodal_rmse}, true, 0.8});
         x += 1;
     }
     plot::write_png(out + "/cost.png", plot::render({cost}, 1000, 500));
@@ -671,10 +677,14 @@ std::string markdown(const nlohmann::json& j) {
        << fmt::format("Machine: {} ({} CPUs); every method single-threaded.\n\n",
                       j["machine"]["cpu"].get<std::string>(), j["machine"]["cpus"].get<unsigned>())
        << fmt::format(
-              "Dataset: {} training frames, {} test frames ({} in multimodal segments).\n\n",
+              "Dataset: {} training frames, {} test frames: {} multimodal (right values "
+              "more than 0.2 apart; {} marked in segments), {} unimodal. Per scenario each "
+              "method learns from its training log, then predicts its test log.\n\n",
               j["dataset"]["train_frames"].get<std::size_t>(),
               j["dataset"]["test_frames"].get<std::size_t>(),
-              j["dataset"]["test_multimodal_frames"].get<std::size_t>())
+              j["dataset"]["test_multimodal_frames"].get<std::size_t>(),
+              j["dataset"]["test_segment_frames"].get<std::size_t>(),
+              j["dataset"]["test_unimodal_frames"].get<std::size_t>())
        << "| method | kind | unimodal RMSE | multimodal valid | fork | obstacle | training | "
           "per training frame (µs) | predict (µs) | model bytes |\n"
        << "|---|---|---|---|---|---|---|---|---|---|\n";
@@ -745,37 +755,60 @@ int run_peers(const Options& o) {
         return 2;
     }
 
+    const std::vector<Split> splits = splits_of(d);
     std::vector<Method> methods;
     double bandwidth_ratio = 0;
-    auto add = [&](std::string name, std::string kind, const std::function<void(Method&)>& run) {
+    auto add = [&](std::string name, std::string kind, bool present, std::string why,
+                   const std::function<void(const Split&, Method&)>& run) {
         Method m;
         m.name = std::move(name), m.kind = std::move(kind);
-        run(m);
+        m.present = present, m.absent_why = std::move(why);
+        m.pred.assign(d.samples.size(), 0.f);
         if (m.present) {
-            if (m.kind == "batch")
-                m.train_per_sample_us = 1e6 * m.train_s / static_cast<double>(d.train.size());
+            Progress bar(m.name, splits.size(), o.progress && m.kind == "batch");
+            for (std::size_t i = 0; i < splits.size(); ++i) {
+                run(splits[i], m);
+                bar.tick(i + 1);
+            }
+            m.train_per_sample_us = 1e6 * m.train_s / static_cast<double>(d.train.size());
+            if (m.kind == "online") m.frame_us = m.train_per_sample_us;
+            m.predict_us = 1e6 * m.predict_s / static_cast<double>(d.test.size());
             score(d, m);
         }
         methods.push_back(std::move(m));
     };
-    add("qhebb", "online", [&](Method& m) { run_qhebb(d, m, bandwidth_ratio, o.progress); });
-    add("ridge", "batch", [&](Method& m) { run_ridge(d, m, o.progress); });
-    add("rtrees", "batch", [&](Method& m) { run_forest(d, m, o.progress); });
-    add("knearest", "batch", [&](Method& m) { run_knn(d, m, o.progress); });
-    add("ann_mlp", "batch", [&](Method& m) { run_mlp(d, m, o.progress); });
-    for (const char* kind : {"batch", "online"}) {
-        add(std::string("cnn_") + (kind == std::string("batch") ? "offline" : "online"), kind,
-            [&](Method& m) {
-                if (!CnnPeer::available()) {
-                    m.present = false;
-                    m.absent_why = "this build has no libtorch (SOLAR_WITH_TORCH off)";
-                } else if (kind == std::string("batch")) {
-                    run_cnn_offline(d, o, m);
-                } else {
-                    run_cnn_online(d, o, m);
-                }
-            });
+    QhebbParts parts;
+    CarLearner car(g_peers_brain);
+    add("qhebb", "online", true, "",
+        [&](const Split& sp, Method& m) { run_qhebb(d, sp, m, parts, car, o.progress); });
+    {
+        Method& q = methods.back();
+        q.train_s = parts.features_s + parts.predict_s + parts.lesson_s;
+        const double n = static_cast<double>(parts.frames);
+        q.frame_us = q.train_per_sample_us = 1e6 * q.train_s / n;
+        q.params = {{"features_us", 1e6 * parts.features_s / n},
+                    {"predict_us", 1e6 * parts.predict_s / n},
+                    {"lesson_us", 1e6 * parts.lesson_s / n},
+                    {"test_features_us",
+                     1e6 * parts.test_features_s / static_cast<double>(parts.test_frames)},
+                    {"steer_channels", cfg::kSteerChannels},
+                    {"inputs", cfg::kInputs},
+                    {"q", car.brain().steer.params().q},
+                    {"gamma", car.brain().steer.params().gamma}};
+        q.model_bytes =
+            sizeof(cfg::SteerLearner) + sizeof(cfg::ThrottleLearner) + sizeof(cfg::SteerRegression);
+        bandwidth_ratio = update_bandwidth_ratio(car, q.params);
     }
+    add("ridge", "batch", true, "", [&](const Split& sp, Method& m) { run_ridge(d, sp, m); });
+    add("rtrees", "batch", true, "", [&](const Split& sp, Method& m) { run_forest(d, sp, m); });
+    add("knearest", "batch", true, "", [&](const Split& sp, Method& m) { run_knn(d, sp, m); });
+    add("ann_mlp", "batch", true, "", [&](const Split& sp, Method& m) { run_mlp(d, sp, m); });
+    const bool torch = CnnPeer::available();
+    const std::string no_torch = torch ? "" : "this build has no libtorch (SOLAR_WITH_TORCH off)";
+    add("cnn_offline", "batch", torch, no_torch,
+        [&](const Split& sp, Method& m) { run_cnn_offline(d, sp, o, m); });
+    add("cnn_online", "online", torch, no_torch,
+        [&](const Split& sp, Method& m) { run_cnn_online(d, sp, o, m); });
     const std::vector<CostPoint> curve = cost_curve(d, o);
 
     const Method& q = methods.front();
@@ -784,19 +817,25 @@ int run_peers(const Options& o) {
     const Method* cnn_online = nullptr;
     for (const Method& m : methods) {
         if (&m == &q || !m.present) continue;
-        if (!best_valid || m.multimodal_valid > best_valid->multimodal_valid) best_valid = &m;
-        if (!best_rmse || m.unimodal_rmse < best_rmse->unimodal_rmse) best_rmse = &m;
+        if (!best_valid || m.score.multimodal_valid > best_valid->score.multimodal_valid)
+            best_valid = &m;
+        if (!best_rmse || m.score.unimodal_rmse < best_rmse->score.unimodal_rmse) best_rmse = &m;
         if (m.name == "cnn_online") cnn_online = &m;
     }
-    std::size_t multimodal = 0;
-    for (const std::size_t i : d.test) multimodal += d.samples[i].kind != 0 ? 1U : 0U;
+    std::size_t segment = 0;
+    for (const std::size_t i : d.test) segment += d.samples[i].kind != 0 ? 1U : 0U;
     nlohmann::json j = {
         {"machine", {{"cpu", cpu_name()}, {"cpus", cpu_count()}}},
+        {"protocol",
+         "per scenario: learn from its training log (online: one pass, in order), then predict "
+         "its test log (another world seed); scores pool every scenario's test frames"},
         {"dataset",
          {{"folder", dir},
           {"train_frames", d.train.size()},
           {"test_frames", d.test.size()},
-          {"test_multimodal_frames", multimodal},
+          {"test_segment_frames", segment},
+          {"test_multimodal_frames", q.score.multimodal},
+          {"test_unimodal_frames", q.score.unimodal},
           {"features", kDense},
           {"logs", manifest["logs"]}}},
         {"methods", nlohmann::json::array()},
@@ -804,14 +843,23 @@ int run_peers(const Options& o) {
         {"cnn_frame_us", cnn_online ? nlohmann::json(cnn_online->frame_us) : nlohmann::json()},
         {"cnn_over_qhebb_frame_cost",
          cnn_online ? nlohmann::json(cnn_online->frame_us / q.frame_us) : nlohmann::json()},
-        {"qhebb_multimodal_valid", q.multimodal_valid},
-        {"best_peer_multimodal_valid", best_valid ? best_valid->multimodal_valid : 0.0},
+        {"qhebb_multimodal_valid", q.score.multimodal_valid},
+        {"best_peer_multimodal_valid", best_valid ? best_valid->score.multimodal_valid : 0.0},
         {"best_peer_multimodal", best_valid ? best_valid->name : ""},
-        {"qhebb_unimodal_rmse", q.unimodal_rmse},
-        {"best_peer_unimodal_rmse", best_rmse ? best_rmse->unimodal_rmse : 0.0},
+        {"qhebb_unimodal_rmse", q.score.unimodal_rmse},
+        {"best_peer_unimodal_rmse", best_rmse ? best_rmse->score.unimodal_rmse : 0.0},
         {"best_peer_unimodal", best_rmse ? best_rmse->name : ""},
         {"qhebb_update_bandwidth_ratio", bandwidth_ratio},
         {"cost_curve", nlohmann::json::array()}};
+    // The acceptance figures, judged here (the README reports them).
+    j["meets"] = {
+        {"cnn_over_qhebb_frame_cost_ge_100",
+         cnn_online ? nlohmann::json(cnn_online->frame_us >= 100 * q.frame_us) : nlohmann::json()},
+        {"multimodal_valid_above_every_peer",
+         !best_valid || q.score.multimodal_valid > best_valid->score.multimodal_valid},
+        {"unimodal_rmse_within_20pct_of_best_peer",
+         !best_rmse || q.score.unimodal_rmse <= 1.2 * best_rmse->score.unimodal_rmse},
+        {"update_bandwidth_ratio_ge_0.3", bandwidth_ratio >= 0.3}};
     for (const Method& m : methods) j["methods"].push_back(method_json(m));
     for (const CostPoint& p : curve)
         j["cost_curve"].push_back({{"method", p.method},

@@ -566,10 +566,13 @@ TEST(QHebbPrior, InTwoDimensionsThePriorPicksTheJointModeItFavours) {
 // reinforcement, negative feedback, and codes of three and of two outputs. The roots are the
 // same bit for bit (an approximate vectorised square root would not be); the marginal, Gram
 // matrix and weights within float rounding of their increments.
-template <int Q>
+// Pix inputs of 3 active channels each: 3 Pix columns change per update (at 25, two full batches
+// of 32 columns and a partial one).
+template <int Q, int Pix = kPix>
 void float_caches_match_a_rebuild(Weighting weighting) {
-    using FL = QHebb<kM, kK, float>;
-    using FIn = SparseInput<float, kM, 3 * kPix>;
+    constexpr int kCols = Pix * kPixCh;
+    using FL = QHebb<kCols, kK, float>;
+    using FIn = SparseInput<float, kCols, 3 * Pix>;
     using FOut = SparseOutput<float, kK>;
     const ch::Encoder<ch::Cos2Basis, ch::LinearLayout<float, kPixCh>> pix({0.f, 1.f});
     const ch::Encoder<ch::Cos2Basis, ch::LinearLayout<float, kK>> enc({-1.f, 1.f});
@@ -584,7 +587,7 @@ void float_caches_match_a_rebuild(Weighting weighting) {
     std::uniform_real_distribution<float> unit(0.f, 1.f), out(-1.f, 1.f);
     for (int n = 0; n < 600; ++n) {
         FIn v;
-        for (int q = 0; q < kPix; ++q) v.add(pix.encode(unit(rng) * 0.5f), q * kPixCh);
+        for (int q = 0; q < Pix; ++q) v.add(pix.encode(unit(rng) * 0.5f), q * kPixCh);
         FOut u = output_from<float, kK>(enc.encode(out(rng)));
         if (n % 5 == 4) {  // a code of two outputs
             u = FOut{};
@@ -607,14 +610,14 @@ void float_caches_match_a_rebuild(Weighting weighting) {
             gram_max = std::max(gram_max, std::abs(double(b->output_gram(k, l))));
     }
     for (int k = 0; k < kK; ++k) {
-        for (int j = 0; j < kM; ++j)
+        for (int j = 0; j < kCols; ++j)
             ASSERT_EQ(a->linkage(k, j), b->linkage(k, j)) << k << ", " << j;
         EXPECT_NEAR(a->output_marginal(k), b->output_marginal(k), 1e-5 * marginal_max) << k;
         for (int l = 0; l < kK; ++l)
             EXPECT_NEAR(a->output_gram(k, l), b->output_gram(k, l), 1e-5 * gram_max)
                 << k << ", " << l;
     }
-    for (int j = 0; j < kM; ++j)
+    for (int j = 0; j < kCols; ++j)
         EXPECT_NEAR(a->column_weight(j), b->column_weight(j),
                     1e-5 + 1e-4 * double(b->column_weight(j)))
             << j;
@@ -624,6 +627,12 @@ TEST(QHebbCaches, FloatUpdatesKeepTheCachesARebuildWouldCompute) {
     float_caches_match_a_rebuild<4>(Weighting::kDivergence);
     float_caches_match_a_rebuild<2>(Weighting::kDivergence);
     float_caches_match_a_rebuild<4>(Weighting::kNone);
+    // Full batches (every element of a batch set, no padding) and the other paths through them:
+    // coherence weighting, and a q without a fast path (std::pow).
+    float_caches_match_a_rebuild<4, 25>(Weighting::kDivergence);
+    float_caches_match_a_rebuild<4, 25>(Weighting::kCoherence);
+    float_caches_match_a_rebuild<3, 25>(Weighting::kDivergence);
+    float_caches_match_a_rebuild<8, 25>(Weighting::kNone);
 }
 
 }  // namespace

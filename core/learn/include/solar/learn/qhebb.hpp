@@ -645,10 +645,11 @@ private:
         GramDelta<Capacity<Out>> gd(u);
         if constexpr (kTracksTerms) {
             // A cos² code's three outputs (every encoder's) with the counts known at compile time.
-            if (gd.n == 3 && Capacity<Out> >= 3)
-                change_columns_batched<3>(v, u, next, gd);
-            else
-                change_columns_batched<0>(v, u, next, gd);
+            bool done = false;
+            if constexpr (Capacity<Out> >= 3) {
+                if (gd.n == 3) change_columns_batched<3>(v, u, next, gd), done = true;
+            }
+            if (!done) change_columns_batched<0>(v, u, next, gd);
         } else {
             for (int e = 0; e < v.count; ++e) {
                 const int j = v.index[static_cast<std::size_t>(e)];
@@ -683,7 +684,8 @@ private:
     using Batch = Eigen::Array<S, N, 1>;
 
     // Σ of a column's K values, read as whole packets (what lies past it is multiplied by the
-    // mask's zeros: it is the next column's finite values, or the arrays' zero padding).
+    // mask's zeros: it is the next column's values, finite as every root and term is where
+    // fits() holds, or the arrays' zero padding).
     [[nodiscard]] S column_sum(const S* col) const noexcept {
         if constexpr (kPad == 0)
             return Eigen::Map<const Batch<kRows>>(col).sum();
