@@ -885,7 +885,8 @@ void add_peers_command(CLI::App& bench) {
                   "A folder `solar dataset` wrote (default: record one into OUT/dataset)");
     c->add_flag("--tiny", o->tiny,
                 "A few hundred frames of fork and obstacle, one epoch, cost at 100 and 300 "
-                "samples: every code path, in a minute (the test command's run)");
+                "samples (overriding --epochs and --curve): every code path, in a minute (the "
+                "test command's run)");
     c->add_option("--epochs", o->epochs, "The offline CNN's epochs")
         ->capture_default_str()
         ->check(CLI::PositiveNumber);
