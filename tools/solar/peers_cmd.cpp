@@ -541,7 +541,7 @@ std::vector<CostPoint> cost_curve(const Data& d, const Options& o) {
         CarLearner car(g_peers_brain);
         for (const std::size_t i : idx)
             if (car.see(d.view(i), d.roi_top_row)) {
-                (void)car.steer();
+                (void)car.drive();
                 car.learn(d.samples[i].steer, d.samples[i].throttle);
             }
     });
@@ -710,8 +710,9 @@ std::string markdown(const nlohmann::json& j) {
           "best_peer_multimodal_valid", "qhebb_unimodal_rmse", "best_peer_unimodal_rmse",
           "qhebb_update_bandwidth_ratio"})
         md << fmt::format("| `{}` | {} |\n", k, j[k].dump());
-    md << "\nTraining cost against samples (s; * extrapolated linearly from the last measured "
-          "point, over the budget):\n\n| method | samples | training (s) |\n|---|---|---|\n";
+    md << "\nTraining cost against samples (s; * not run: predicted over the budget along the "
+          "log-log slope of the last two measured points, or linearly from one)"
+          "\n\n| method | samples | training (s) |\n|---|---|---|\n";
     for (const auto& p : j["cost_curve"])
         md << fmt::format("| {} | {} | {:.3g}{} |\n", p["method"].get<std::string>(),
                           p["n"].get<std::size_t>(), p["train_s"].get<double>(),
