@@ -17,6 +17,11 @@ else()
   add_library(solar_cnn_peer STATIC solar/cnn_peer_absent.cpp)
 endif()
 target_link_libraries(solar PRIVATE solar_cnn_peer)
+# What `solar fxcompare` counts instructions on under callgrind: core alone, none of OpenCV's
+# libraries (valgrind would run their start-up code too).
+add_executable(solar-fx-kernel solar/fx_kernel_main.cpp)
+target_link_libraries(solar-fx-kernel PRIVATE solar::drive solar::warnings)
+add_dependencies(solar solar-fx-kernel)
 target_link_libraries(solar PRIVATE solar::core solar::drive solar::host_sim solar_drive_host_sim opencv_ml opencv_videoio opencv_imgproc opencv_imgcodecs solar_plot CLI11::CLI11 nlohmann_json::nlohmann_json
                                     fmt::fmt solar::warnings)
 # `solar channels` maps run-time channel counts and layouts onto core's compile-time types (21

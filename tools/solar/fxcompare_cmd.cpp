@@ -32,18 +32,14 @@
 
 #include "channels_cmd.hpp"
 #include "drive/host_sim/session.hpp"
+#include "fx_kernel.hpp"
 #include "log_reader.hpp"
 #include "machine.hpp"
 
 namespace solar::cli {
 namespace {
 
-namespace cfg = solar::drive::config;
-using Fixed = num::q16_16;
-using FloatFeatures = cfg::FeaturesOf<float>;
-using FixedFeatures = cfg::FeaturesOf<Fixed>;
-using FloatLearner = learn::QHebb<cfg::kInputs, cfg::kSteerChannels, float>;
-using FixedLearner = learn::QHebb<cfg::kInputs, cfg::kSteerChannels, Fixed>;
+using namespace fx;  // the learners, their codes and the frames file (fx_kernel.hpp)
 
 // Static storage, as on the car.
 drive::Brain g_brain;
@@ -52,24 +48,8 @@ FixedFeatures g_fixed_features;
 FloatLearner g_float;
 FixedLearner g_fixed;
 
-using FloatLayout = channels::LinearLayout<float, cfg::kSteerChannels>;
-using FixedLayout = channels::LinearLayout<Fixed, cfg::kSteerChannels>;
-const channels::Encoder<channels::Cos2Basis, FloatLayout> kFloatEnc{
-    FloatLayout{cfg::kSteerLo, cfg::kSteerHi}};
-const channels::Encoder<channels::Cos2Basis, FixedLayout> kFixedEnc{
-    FixedLayout{Fixed{cfg::kSteerLo}, Fixed{cfg::kSteerHi}}};
-
-// A lesson's steering code, as the learners take it.
-using FloatCode = decltype(learn::output_from<float, cfg::kSteerChannels>(kFloatEnc.encode(0.f)));
-using FixedCode =
-    decltype(learn::output_from<Fixed, cfg::kSteerChannels>(kFixedEnc.encode(Fixed{0})));
-
-// The drive's steering parameters; fixed point folds the lazy scale back below 1/128 instead of
-// 1e-12 (fits_fixed: q16_16 must hold 1/s).
 bool reset_learners() {
-    learn::Params fixed = cfg::learner_params();
-    fixed.renormalise_below = FixedLearner::default_params().renormalise_below;
-    return g_float.reset(cfg::learner_params()) && g_fixed.reset(fixed);
+    return fx::reset_learners(g_float, g_fixed);
 }
 
 double percentile(std::vector<double> v, double p) {
@@ -84,16 +64,6 @@ double now_ns() {
                                    std::chrono::steady_clock::now().time_since_epoch())
                                    .count());
 }
-
-// A lesson's frame kept for the instruction counts.
-struct KeptFrame {
-    int width = 0, height = 0, channels = 0, roi_top_row = 0;
-    float target = 0;
-    std::vector<std::uint8_t> pixels;  // tightly packed rows
-    [[nodiscard]] features::ImageView view() const {
-        return {pixels.data(), width, height, width * channels, channels};
-    }
-};
 
 struct Compare {
     double spacing = static_cast<double>(cfg::kSteerHi - cfg::kSteerLo) / (cfg::kSteerChannels - 2);
@@ -200,93 +170,7 @@ private:
     }
 };
 
-// ---- Instruction counts: this program's hidden `fxcompare-kernel` under callgrind ----------
-
-// Each measured call in a function of its own that the optimiser may not inline, clone or fold
-// into its caller, so that callgrind's inclusive count per function is the call's cost.
-extern "C" {
-[[gnu::noipa]] void solar_fx_features_float(const features::ImageView* v, int roi_top_row) {
-    g_float_features.compute(*v, roi_top_row);
-}
-[[gnu::noipa]] void solar_fx_features_fixed(const features::ImageView* v, int roi_top_row) {
-    g_fixed_features.compute(*v, roi_top_row);
-}
-[[gnu::noipa]] void solar_fx_predict_float(FloatLearner::Output* u) {
-    g_float.predict(g_float_features.input, *u);
-}
-[[gnu::noipa]] void solar_fx_predict_fixed(FixedLearner::Output* u) {
-    g_fixed.predict(g_fixed_features.input, *u);
-}
-[[gnu::noipa]] void solar_fx_update_float(const FloatCode* u) {
-    g_float.update(g_float_features.input, *u);
-}
-[[gnu::noipa]] void solar_fx_update_fixed(const FixedCode* u) {
-    g_fixed.update(g_fixed_features.input, *u);
-}
-}
-
-constexpr std::array<char, 4> kKernelMagic{'S', 'F', 'X', 'K'};
-
-bool write_kernel_frames(const std::string& path, const std::vector<KeptFrame>& frames) {
-    std::ofstream f(path, std::ios::binary);
-    const auto put = [&](const auto& v) { f.write(reinterpret_cast<const char*>(&v), sizeof v); };
-    f.write(kKernelMagic.data(), kKernelMagic.size());
-    put(static_cast<std::uint32_t>(frames.size()));
-    for (const KeptFrame& k : frames) {
-        put(k.width), put(k.height), put(k.channels), put(k.roi_top_row), put(k.target);
-        f.write(reinterpret_cast<const char*>(k.pixels.data()),
-                static_cast<std::streamsize>(k.pixels.size()));
-    }
-    return static_cast<bool>(f);
-}
-
-std::optional<std::vector<KeptFrame>> read_kernel_frames(const std::string& path) {
-    std::ifstream f(path, std::ios::binary);
-    std::array<char, 4> magic{};
-    std::uint32_t n = 0;
-    const auto get = [&](auto& v) { f.read(reinterpret_cast<char*>(&v), sizeof v); };
-    f.read(magic.data(), magic.size());
-    get(n);
-    if (!f || magic != kKernelMagic || n > 10000) return std::nullopt;
-    std::vector<KeptFrame> frames(n);
-    for (KeptFrame& k : frames) {
-        get(k.width), get(k.height), get(k.channels), get(k.roi_top_row), get(k.target);
-        if (!f || k.width <= 0 || k.height <= 0 || k.width > 8192 || k.height > 8192 ||
-            k.channels < 1 || k.channels > 3)
-            return std::nullopt;
-        k.pixels.resize(static_cast<std::size_t>(k.width) * static_cast<std::size_t>(k.height) *
-                        static_cast<std::size_t>(k.channels));
-        f.read(reinterpret_cast<char*>(k.pixels.data()),
-               static_cast<std::streamsize>(k.pixels.size()));
-        if (!f) return std::nullopt;
-    }
-    return frames;
-}
-
-// Per frame, as the car does it: features, predict, then learn (each in float and fixed).
-int run_kernel(const std::string& path) {
-    const auto frames = read_kernel_frames(path);
-    if (!frames || frames->empty()) {
-        std::cerr << "solar fxcompare-kernel: " << path << " holds no frames\n";
-        return 2;
-    }
-    if (!reset_learners()) return 2;
-    for (const KeptFrame& k : *frames) {
-        const features::ImageView v = k.view();
-        FloatLearner::Output pf;
-        FixedLearner::Output pq;
-        solar_fx_features_float(&v, k.roi_top_row);
-        solar_fx_features_fixed(&v, k.roi_top_row);
-        solar_fx_predict_float(&pf);
-        solar_fx_predict_fixed(&pq);
-        const auto uf = learn::output_from<float, cfg::kSteerChannels>(kFloatEnc.encode(k.target));
-        const auto uq =
-            learn::output_from<Fixed, cfg::kSteerChannels>(kFixedEnc.encode(Fixed{k.target}));
-        solar_fx_update_float(&uf);
-        solar_fx_update_fixed(&uq);
-    }
-    return 0;
-}
+// ---- Instruction counts: solar-fx-kernel (fx_kernel_main.cpp) under callgrind ----------
 
 std::string run_capture(const std::string& cmd, int& rc) {
     FILE* p = popen(cmd.c_str(), "r");
@@ -331,9 +215,9 @@ nlohmann::json count_instructions(const std::vector<KeptFrame>& frames, const st
     std::filesystem::create_directories(dir, ec);
     const std::string frames_path = dir + "/frames.bin", out_path = dir + "/callgrind.out";
     if (ec || !write_kernel_frames(frames_path, frames)) return fail("cannot write " + frames_path);
-    const std::string exe = (self_dir() / "solar").string();
+    const std::string exe = (self_dir() / "solar-fx-kernel").string();
     run_capture(fmt::format("valgrind --tool=callgrind --callgrind-out-file={} {} "
-                            "fxcompare-kernel {} >/dev/null 2>{}",
+                            "{} >/dev/null 2>{}",
                             quoted(out_path), quoted(exe), quoted(frames_path),
                             quoted(dir + "/valgrind.log")),
                 rc);
@@ -514,7 +398,7 @@ int report(const Compare& c, const Source& src, const nlohmann::json& instr, con
 }
 
 struct Opts {
-    std::string scenario = "loop", log, out = "out/fxcompare", kernel;
+    std::string scenario = "loop", log, out = "out/fxcompare";
     std::optional<unsigned> seed;
     int laps = 10, callgrind_frames = 16;
     double teach_s = 60;
@@ -610,12 +494,6 @@ void add_fxcompare_command(CLI::App& app) {
         ->capture_default_str();
     c->add_flag("--json", o->json, "Print report.json on stdout instead of the table");
     c->callback([o] { exit_code() = run_fxcompare(*o); });
-
-    // What `fxcompare` runs under callgrind: features, predict and update per kept frame.
-    auto* k = app.add_subcommand("fxcompare-kernel", "");
-    k->group("");  // hidden
-    k->add_option("FRAMES", o->kernel, "frames.bin written by fxcompare")->required();
-    k->callback([o] { exit_code() = run_kernel(o->kernel); });
 }
 
 }  // namespace solar::cli
