@@ -225,6 +225,13 @@ class QHebb {
     static constexpr std::size_t kElements = static_cast<std::size_t>(K) * M;
     // Floating point keeps each root's r log r (fixed point recomputes Σ p log p per element).
     static constexpr bool kTracksTerms = !kFixed;
+    // Floating point on a machine with SIMD (SSE, NEON) predicts over whole packets of a column;
+    // elsewhere (a Cortex-M3's soft float) a packet would only add the padding's work and code.
+#if defined(EIGEN_VECTORIZE)
+    static constexpr bool kPacketPredict = !kFixed;
+#else
+    static constexpr bool kPacketPredict = false;
+#endif
 
 public:
     static_assert(M >= 1 && K >= 3, "need at least one input and three output channels");
@@ -390,7 +397,7 @@ public:
             for (int k = 0; k < K; ++k)
                 dot += num::mul<Acc>(coef[static_cast<std::size_t>(k)],
                                      t[static_cast<std::size_t>(k)]);
-        } else {
+        } else if constexpr (!kPacketPredict) {
             for (int e = 0; e < v.count; ++e) {
                 const int j = v.index[static_cast<std::size_t>(e)];
                 const S vj = v.value[static_cast<std::size_t>(e)];
@@ -398,6 +405,17 @@ public:
                 const S* col = &root_[at(0, j)];
                 for (int k = 0; k < K; ++k) dot += vj * coef[static_cast<std::size_t>(k)] * col[k];
             }
+        } else {
+            // Σ_e v_e Σ_k coef_k C(k, e) in whole packets (coef's padding is zero).
+            Batch<kRows> c = Batch<kRows>::Zero(), t = Batch<kRows>::Zero();
+            for (int k = 0; k < K; ++k) c(k) = coef[static_cast<std::size_t>(k)];
+            for (int e = 0; e < v.count; ++e) {
+                const int j = v.index[static_cast<std::size_t>(e)];
+                const S vj = v.value[static_cast<std::size_t>(e)];
+                vv += vj * vj;
+                t += vj * Eigen::Map<const Batch<kRows>>(&root_[at(0, j)]);
+            }
+            dot = (c * t).sum();
         }
         Acc hh{0};
         for (int k = 0; k < K; ++k)
@@ -473,7 +491,13 @@ public:
     }
 
 private:
-    using LogMarginal = std::array<S, static_cast<std::size_t>(K)>;
+    // Floating point reads columns in whole packets (4 floats): P's rows and the log marginal
+    // are padded to them, and the roots and terms end in kPad spare zeros for the last
+    // column's tail.
+    static constexpr int kRows = kFixed ? K : (K + 3) / 4 * 4;
+    static constexpr std::size_t kPad = static_cast<std::size_t>(kRows - K);
+    // log p(y = k), zero in the padding.
+    using LogMarginal = std::array<S, static_cast<std::size_t>(kRows)>;
 
     // log p(y = k) of the current output marginal (0 where it is empty: no column has mass there).
     [[nodiscard]] LogMarginal log_marginal() const noexcept {
@@ -502,7 +526,14 @@ private:
         if (!(cs > S{0})) return Weight{0};
         const Link* col = &root_[at(0, j)];
         S cross{0};
-        for (int k = 0; k < K; ++k) cross += S(col[k]) * lm[static_cast<std::size_t>(k)];
+        if constexpr (!kPacketPredict) {
+            for (int k = 0; k < K; ++k) cross += S(col[k]) * lm[static_cast<std::size_t>(k)];
+        } else {
+            // In whole packets: past the column, the log marginal's padding zeros.
+            cross =
+                (Eigen::Map<const Batch<kRows>>(col) * Eigen::Map<const Batch<kRows>>(lm.data()))
+                    .sum();
+        }
         const Weight kl = Weight(negentropy_[static_cast<std::size_t>(j)] - cross / cs);
         if (!(kl > Weight{0})) return Weight{0};
         Weight w = kl;
@@ -514,6 +545,9 @@ private:
     void accumulate_prediction(const In& v, Output& u, bool weighted, const LogMarginal& lm,
                                int power) const noexcept {
         std::array<Acc, static_cast<std::size_t>(K)> acc{};
+        struct None {};
+        std::conditional_t<kPacketPredict, Batch<kRows>, None> packets;  // kPacketPredict's sums
+        if constexpr (kPacketPredict) packets.setZero();
         for (int e = 0; e < v.count; ++e) {
             const int j = v.index[static_cast<std::size_t>(e)];
             Weight f = num::mul<Weight>(weighted ? weight_of(j, lm, power) : Weight{1},
@@ -525,9 +559,16 @@ private:
             }
             if (f == Weight{0}) continue;
             const Link* col = &root_[at(0, j)];
-            for (int k = 0; k < K; ++k)
-                acc[static_cast<std::size_t>(k)] += num::mul<Acc>(f, col[k]);
+            if constexpr (!kPacketPredict) {
+                for (int k = 0; k < K; ++k)
+                    acc[static_cast<std::size_t>(k)] += num::mul<Acc>(f, col[k]);
+            } else {
+                // In whole packets (what lies past the column is summed into the padding).
+                packets += f * Eigen::Map<const Batch<kRows>>(col);
+            }
         }
+        if constexpr (kPacketPredict)
+            for (int k = 0; k < K; ++k) acc[static_cast<std::size_t>(k)] = packets(k);
         if constexpr (kFixed) {
             // Block floating point: û · 2^e with its largest element in [1, 2) (the decoders square
             // sums of three channels: they stay far inside q16_16).
@@ -589,10 +630,6 @@ private:
     // instead of per element, and renormalise() recomputes the matrix exactly. It lives on the
     // stack: N × kRows accumulators (about 2.5 KB at the drive's size, 47 KB for the IK
     // experiment's K = 1296).
-    // Floating point reads columns in whole packets (4 floats): P's rows are padded to them,
-    // and the roots and terms end in kPad spare zeros for the last column's tail.
-    static constexpr int kRows = kFixed ? K : (K + 3) / 4 * 4;
-    static constexpr std::size_t kPad = static_cast<std::size_t>(kRows - K);
     template <class Out>
     static constexpr int Capacity =
         std::remove_cvref_t<Out>::kCapacity < K ? std::remove_cvref_t<Out>::kCapacity : K;
@@ -718,7 +755,8 @@ private:
         const int n = Used > 0 ? Used : gd.n;
         if (n == 0) return;
         const bool divergence = params_.weighting == Weighting::kDivergence;
-        const int per = std::min(kColumnBatch, kElementBatch / n);  // columns per batch
+        constexpr int kPer = Used > 0 ? std::min(kColumnBatch, kElementBatch / Used) : 0;
+        const int per = Used > 0 ? kPer : std::min(kColumnBatch, kElementBatch / n);  // columns
         for (int e = 0; e < std::min(v.count, per); ++e)
             prefetch_column(v.index[static_cast<std::size_t>(e)]);
         for (int e0 = 0; e0 < v.count; e0 += per) {
@@ -740,10 +778,11 @@ private:
             // D after the change, and the roots before (padding: 1 and 1, so its change is 0).
             Batch<kElementBatch> fresh, before;
             if (padded) fresh.setOnes(), before.setOnes();
-            for (int o = 0; o < n; ++o) {
-                const int k = gd.index[static_cast<std::size_t>(o)];
-                for (int c = 0, b = o * per; c < m; ++c, ++b) {
-                    const std::size_t i = at(k, cols[c]);
+            for (int c = 0; c < m; ++c) {
+                const std::size_t column = at(0, cols[c]);
+                for (int o = 0, b = c; o < n; ++o, b += per) {
+                    const std::size_t i =
+                        column + static_cast<std::size_t>(gd.index[static_cast<std::size_t>(o)]);
                     d_[i] = next(d_[i], p(b));
                     fresh(b) = d_[i];
                     before(b) = root_[i];
@@ -754,29 +793,57 @@ private:
             Batch<kElementBatch> terms;
             if (divergence) terms = rlogr(roots);
             // The marginal and R from the batch's changes, one output's run at a time.
-            for (int o = 0; o < n; ++o) {
-                const auto d_o = delta.segment(o * per, per);
-                marginal_[static_cast<std::size_t>(gd.index[static_cast<std::size_t>(o)])] +=
-                    d_o.sum();
-                for (int o2 = 0; o2 < n; ++o2)
-                    gd.r[static_cast<std::size_t>(o * N + o2)] +=
-                        (d_o * delta.segment(o2 * per, per)).sum();
+            if constexpr (Used > 0) {
+                for (int o = 0; o < Used; ++o) {
+                    const auto d_o = delta.template segment<kPer>(o * kPer);
+                    marginal_[static_cast<std::size_t>(gd.index[static_cast<std::size_t>(o)])] +=
+                        d_o.sum();
+                    for (int o2 = 0; o2 < Used; ++o2)
+                        gd.r[static_cast<std::size_t>(o * N + o2)] +=
+                            (d_o * delta.template segment<kPer>(o2 * kPer)).sum();
+                }
+            } else {
+                for (int o = 0; o < n; ++o) {
+                    const auto d_o = delta.segment(o * per, per);
+                    marginal_[static_cast<std::size_t>(gd.index[static_cast<std::size_t>(o)])] +=
+                        d_o.sum();
+                    for (int o2 = 0; o2 < n; ++o2)
+                        gd.r[static_cast<std::size_t>(o * N + o2)] +=
+                            (d_o * delta.segment(o2 * per, per)).sum();
+                }
             }
             Batch<kColumnBatch> sums, tsums;
             if (m < kColumnBatch) sums.setOnes(), tsums.setZero();
-            for (int c = 0; c < m; ++c) {
+            // P from each column before the change (read once: the stores cannot alias it); a
+            // cos² code's three rows are summed over the batch in registers.
+            const auto store = [&](int c) noexcept {
                 Link* col = &root_[at(0, cols[c])];
                 S* term = &term_[at(0, cols[c])];
-                // P from the column before the change (read once: the stores below cannot alias
-                // it).
-                const Batch<kRows> old = Eigen::Map<const Batch<kRows>>(col);
-                for (int o = 0; o < n; ++o)
-                    Eigen::Map<Batch<kRows>, Eigen::Aligned16>(
-                        &gd.p[static_cast<std::size_t>(o * kRows)]) += delta(o * per + c) * old;
                 for (int o = 0, b = c; o < n; ++o, b += per) {
                     const int k = gd.index[static_cast<std::size_t>(o)];
                     col[k] = roots(b);
                     if (divergence) term[k] = terms(b);
+                }
+            };
+            const auto p_row = [&](int o) noexcept {
+                return Eigen::Map<Batch<kRows>, Eigen::Aligned16>(
+                    &gd.p[static_cast<std::size_t>(o * kRows)]);
+            };
+            if constexpr (Used == 3) {
+                Batch<kRows> p0 = Batch<kRows>::Zero(), p1 = p0, p2 = p0;
+                for (int c = 0; c < m; ++c) {
+                    const Batch<kRows> old = Eigen::Map<const Batch<kRows>>(&root_[at(0, cols[c])]);
+                    p0 += delta(c) * old;
+                    p1 += delta(kPer + c) * old;
+                    p2 += delta(2 * kPer + c) * old;
+                    store(c);
+                }
+                p_row(0) += p0, p_row(1) += p1, p_row(2) += p2;
+            } else {
+                for (int c = 0; c < m; ++c) {
+                    const Batch<kRows> old = Eigen::Map<const Batch<kRows>>(&root_[at(0, cols[c])]);
+                    for (int o = 0; o < n; ++o) p_row(o) += delta(o * per + c) * old;
+                    store(c);
                 }
             }
             // The sums exactly, from the changed columns (an increment would drift), in a loop of
