@@ -20,6 +20,13 @@ namespace solar::learn {
 
 namespace detail {
 
+// Whether Eigen vectorises here (SSE, NEON; not a Cortex-M3).
+#if defined(EIGEN_VECTORIZE)
+inline constexpr bool kSimd = true;
+#else
+inline constexpr bool kSimd = false;
+#endif
+
 // The formats a learner over scalar S keeps its state in. Floating point: S throughout, with
 // C^q's accumulation D kept beside its root. Fixed point (q16_16): the linkage's root in 16 bits
 // (uq2_14) and nothing else per element (D is its q-th power, formed exactly when an update
@@ -227,11 +234,7 @@ class QHebb {
     static constexpr bool kTracksTerms = !kFixed;
     // Floating point on a machine with SIMD (SSE, NEON) predicts over whole packets of a column;
     // elsewhere (a Cortex-M3's soft float) a packet would only add the padding's work and code.
-#if defined(EIGEN_VECTORIZE)
-    static constexpr bool kPacketPredict = !kFixed;
-#else
-    static constexpr bool kPacketPredict = false;
-#endif
+    static constexpr bool kPacketPredict = !kFixed && detail::kSimd;
 
 public:
     static_assert(M >= 1 && K >= 3, "need at least one input and three output channels");
