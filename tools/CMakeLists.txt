@@ -44,4 +44,5 @@ if(SOLAR_BUILD_BENCHMARKS)
   add_executable(solar-bench-drive bench/bench_drive.cpp)
   target_link_libraries(solar-bench-drive PRIVATE solar::drive solar::host_sim benchmark::benchmark
                         solar::warnings)
+  target_include_directories(solar-bench-drive PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})  # car_learner
 endif()

@@ -1,15 +1,19 @@
 // solar-bench-drive: time per drive-loop step at the drive configuration (apps/drive/
 // config.hpp): features, prediction (steering + throttle + regression + self-assessment),
 // a lesson and its parts, the bandwidth each learner's update and the steering prediction
-// reach against STREAM's copy and triad (tools/bench/roofline.hpp), and the whole step on
-// host_sim (which includes rendering the frame).
+// reach against STREAM's copy and triad (tools/bench/roofline.hpp), a frame on a stream of
+// frames (features, prediction, lesson), and the whole step on host_sim (which includes rendering
+// the frame).
 #include <benchmark/benchmark.h>
 
 #include <chrono>
+#include <cstdint>
 #include <memory>
+#include <vector>
 
 #include "drive/drive_loop.hpp"
 #include "roofline.hpp"
+#include "solar/car_learner.hpp"
 #include "solar/host_sim/board.hpp"
 #include "solar/host_sim/scenario.hpp"
 
@@ -51,13 +55,16 @@ struct Taught {
         frame = *loop.frame();
         top = settings(*d).roi_top_row;
     }
+    // The frame as the drive loop hands it to the features (RGB on host_sim).
+    [[nodiscard]] solar::features::ImageView view() const {
+        return drive::DriveLoop<hs::HostSimBoard>::view(frame);
+    }
 };
 
 void BM_Features(benchmark::State& state) {
     static Taught t;
     for (auto _ : state) {
-        g_brain.features.compute(
-            {t.frame.data, t.frame.width, t.frame.height, t.frame.stride_bytes, 1}, t.top);
+        g_brain.features.compute(t.view(), t.top);
         benchmark::DoNotOptimize(g_brain.features.input.count);
     }
 }
@@ -65,8 +72,7 @@ BENCHMARK(BM_Features);
 
 void BM_PredictSteerThrottle(benchmark::State& state) {
     static Taught t;
-    g_brain.features.compute({t.frame.data, t.frame.width, t.frame.height, t.frame.stride_bytes, 1},
-                             t.top);
+    g_brain.features.compute(t.view(), t.top);
     const solar::channels::Encoder<solar::channels::Cos2Basis, cfg::SteerLayout> enc(
         cfg::SteerLayout(-1.f, 1.f));
     for (auto _ : state) {
@@ -160,6 +166,54 @@ void BM_LessonRegression(benchmark::State& state) {
     for (auto _ : state) g_brain.regression.train(g_brain.features.thumb, 0.1f, u);
 }
 BENCHMARK(BM_LessonRegression);
+
+// A frame as the car takes it, on a stream of kStreamFrames different frames of the loop (a
+// repeated frame keeps the 4 MB learner's active columns in the cache; a stream reads them
+// from memory, as the car and `solar bench peers` do): the features, the car's whole
+// prediction (CarLearner::drive), and for teaching the lesson: peers' qhebb_frame_us.
+struct Stream {
+    static constexpr int kStreamFrames = 64;
+    solar::cli::CarLearner car{g_brain};  // first: it forgets what the brain knew
+    std::vector<std::vector<std::uint8_t>> pixels;
+    solar::hal::Frame format{};
+    int top = 0;
+    Stream() {
+        auto d = world(1e9);
+        drive::DriveLoop<hs::HostSimBoard> loop(*d, g_brain, settings(*d));
+        (void)loop.boot();
+        while (d->sim.now_s() < 30) (void)loop.step();
+        for (int n = 0; n < kStreamFrames; ++n) {
+            (void)loop.step();
+            format = *loop.frame();
+            pixels.emplace_back(
+                format.data,
+                format.data + static_cast<std::ptrdiff_t>(format.height) * format.stride_bytes);
+        }
+        top = settings(*d).roi_top_row;
+    }
+    [[nodiscard]] solar::features::ImageView view(std::size_t n) const {
+        solar::hal::Frame f = format;
+        f.data = pixels[n % pixels.size()].data();
+        return drive::DriveLoop<hs::HostSimBoard>::view(f);
+    }
+};
+void frame_bench(benchmark::State& state, bool teach) {
+    static Stream s;
+    std::size_t n = 0;
+    for (auto _ : state) {
+        if (!s.car.see(s.view(n++), s.top)) state.SkipWithError("no features");
+        benchmark::DoNotOptimize(s.car.drive());
+        if (teach) s.car.learn(0.1f, 0.5f);
+    }
+}
+void BM_FrameTeaching(benchmark::State& s) {
+    frame_bench(s, true);
+}
+void BM_FrameDriving(benchmark::State& s) {
+    frame_bench(s, false);
+}
+BENCHMARK(BM_FrameTeaching);
+BENCHMARK(BM_FrameDriving);
 
 // The whole step on the simulated car: teaching (features + predict + lesson) or driving
 // (features + predict), plus host_sim's physics and rendering of the next frame.
