@@ -121,5 +121,25 @@ TEST(EncodeBases, BSplineSumsToOneAndGaussianLooksLikeCos2) {
     EXPECT_GT(sq_max - sq_min, 0.09);  // 0.59375 at a centre, 0.5 half-way
 }
 
+// What an encoder takes from cos² at once (a cosine and a sine instead of three cosines) is the
+// three values, to float's or double's rounding, and never below 0.
+template <class S>
+void cos2_triple_is_the_three_values(double tol) {
+    const Cos2Basis c;
+    sweep<S>(S(-0.5), S(0.5), 2001, [&](S d) {
+        const std::array<S, 3> t = c.triple(d);
+        const std::array<S, 3> each = {c(d + S(1)), c(d), c(d - S(1))};
+        for (std::size_t i = 0; i < 3; ++i) {
+            EXPECT_NEAR(static_cast<double>(t[i]), static_cast<double>(each[i]), tol)
+                << "d=" << d << " channel " << i;
+            EXPECT_GE(t[i], S(0)) << "d=" << d;
+        }
+    });
+}
+TEST(EncodeBases, Cos2TripleIsTheThreeValuesAtOnce) {
+    cos2_triple_is_the_three_values<float>(3e-7);
+    cos2_triple_is_the_three_values<double>(1e-15);
+}
+
 }  // namespace
 }  // namespace solar::channels::test

@@ -1,7 +1,10 @@
 // Channel basis functions: cos² (the thesis' choice), quadratic B-spline and Gaussian.
 #pragma once
 
+#include <algorithm>
+#include <array>
 #include <string_view>
+#include <type_traits>
 
 #include "solar/numeric/math.hpp"
 
@@ -29,6 +32,39 @@ struct Cos2Basis {
     template <num::Real S>
     [[nodiscard]] S mass() const noexcept {
         return S{1.5};
+    }
+    // The values at d + 1, d and d - 1 (a value's three channels), for |d| ≤ 1/2. In floating
+    // point from one cosine and one sine (θ = 2πd/3: cos²(π(d ± 1)/3) = (1 + cos(θ ± 2π/3)) / 2;
+    // in float by their series, which this small range needs few terms of),
+    // clamped at 0 where rounding would dip below it at |d ± 1| = 3/2; fixed point evaluates
+    // each.
+    template <num::Real S>
+    [[nodiscard]] std::array<S, 3> triple(S d) const noexcept {
+        if constexpr (std::is_floating_point_v<S>) {
+            const S theta = S{2} * num::kPi<S> * d / S{3};
+            S c{0}, sn{0};
+            if constexpr (std::is_same_v<S, float>) {
+                // |θ| < π/3: the Taylor series to θ^10 and θ^11 (truncation below 4e-9).
+                const float t2 = theta * theta;
+                c = 1.f + t2 * (-1.f / 2 +
+                                t2 * (1.f / 24 + t2 * (-1.f / 720 + t2 * (1.f / 40320 +
+                                                                          t2 * (-1.f / 3628800)))));
+                sn = theta *
+                     (1.f +
+                      t2 * (-1.f / 6 +
+                            t2 * (1.f / 120 + t2 * (-1.f / 5040 + t2 * (1.f / 362880 +
+                                                                        t2 * (-1.f / 39916800))))));
+            } else {
+                c = num::cos(theta), sn = num::sin(theta);
+            }
+            const S a = S{-0.5} * c;
+            const S b = static_cast<S>(0.8660254037844386) * sn;  // √3/2 sin θ
+            const S half{0.5};
+            return {std::max(S{0}, (S{1} + a - b) * half), (S{1} + c) * half,
+                    std::max(S{0}, (S{1} + a + b) * half)};
+        } else {
+            return {(*this)(d + S{1}), (*this)(d), (*this)(d - S{1})};
+        }
     }
 };
 

@@ -46,16 +46,25 @@ public:
         if constexpr (L::kCyclic) {
             const Scalar d = t - Scalar(i);
             code.first = (i - 1 + kChannels) % kChannels;
-            code.weight = {basis_(d + Scalar{1}), basis_(d), basis_(d - Scalar{1})};
+            code.weight = weights(d);
         } else {
             i = i < 1 ? 1 : (i > kChannels - 2 ? kChannels - 2 : i);
             const Scalar d = t - Scalar(i);
             code.first = i - 1;
-            code.weight = {basis_(d + Scalar{1}), basis_(d), basis_(d - Scalar{1})};
+            code.weight = weights(d);
         }
     }
 
 private:
+    // The basis at d + 1, d and d - 1: at once where the basis can (|d| < 1/2: all but the clamped
+    // ends of a linear layout, and half-way between two centres, where the third is exactly 0).
+    [[nodiscard]] std::array<Scalar, 3> weights(Scalar d) const noexcept {
+        if constexpr (requires { basis_.template triple<Scalar>(d); }) {
+            if (num::abs(d) < Scalar{0.5}) return basis_.template triple<Scalar>(d);
+        }
+        return {basis_(d + Scalar{1}), basis_(d), basis_(d - Scalar{1})};
+    }
+
     L layout_;
     BasisT basis_;
     OutOfRange policy_;

@@ -7,9 +7,11 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <concepts>
 #include <cstddef>
 #include <cstdint>
 #include <type_traits>
+#include <utility>
 
 #include "solar/channels/channels.hpp"
 #include "solar/learn/sparse_input.hpp"
@@ -88,14 +90,58 @@ void area_spans(int n_src, std::array<Span<S>, static_cast<std::size_t>(NDst)>& 
 template <int W, int H, num::Real S = float>
 using Grid = std::array<S, static_cast<std::size_t>(W) * H>;
 
-// Cell means of C per-pixel values (`pixel(row, x, vals)` writes C values in S for pixel x of
-// row) over the W x H cells of the rows [top_row, height) of `img`. The sums are kept in
-// num::Wide<S> (a cell of a VGA frame sums thousands of grey levels). False (`out` untouched)
-// for an unusable image or ROI.
-template <int W, int H, int C, num::Real S, class PixelFn>
-bool area_downsample_with(const ImageView& img, int top_row,
-                          const std::array<Grid<W, H, S>*, static_cast<std::size_t>(C)>& out,
-                          PixelFn pixel) noexcept {
+// One row's sum over a cell's span [first, last] of C values per pixel (`pixel(row, x, vals)`
+// writes C values in S for pixel x of row), the end pixels weighted by their coverage; kept in
+// num::Wide<S> (a cell of a VGA frame sums thousands of grey levels).
+template <int C, num::Real S, class PixelFn>
+struct PixelSpans {
+    using A = num::Wide<S>;
+    PixelFn pixel;
+    void operator()(const std::uint8_t* row, const Span<S>& sx,
+                    std::array<A, static_cast<std::size_t>(C)>& sum) const noexcept {
+        std::array<S, static_cast<std::size_t>(C)> v{};
+        pixel(row, sx.first, v.data());
+        for (std::size_t c = 0; c < v.size(); ++c) sum[c] += A(sx.w_first * v[c]);
+        for (int x = sx.first + 1; x < sx.last; ++x) {
+            pixel(row, x, v.data());
+            for (std::size_t c = 0; c < v.size(); ++c) sum[c] += A(v[c]);
+        }
+        if (sx.last > sx.first) {
+            pixel(row, sx.last, v.data());
+            for (std::size_t c = 0; c < v.size(); ++c) sum[c] += A(sx.w_last * v[c]);
+        }
+    }
+};
+
+// The same where the C values are the pixel's own C bytes (luma, or R, G and B), in floating
+// point: the inner pixels are summed as integers (exactly), then added to the two ends'
+// coverage-weighted values; PixelSpans rounds once per pixel instead.
+template <int C, std::floating_point S>
+struct ByteSpans {
+    using A = num::Wide<S>;
+    void operator()(const std::uint8_t* row, const Span<S>& sx,
+                    std::array<A, static_cast<std::size_t>(C)>& sum) const noexcept {
+        std::array<std::uint32_t, static_cast<std::size_t>(C)> inner{};
+        for (int x = sx.first + 1; x < sx.last; ++x) {
+            const std::uint8_t* p = row + static_cast<std::ptrdiff_t>(x) * C;
+            for (std::size_t c = 0; c < inner.size(); ++c) inner[c] += p[c];
+        }
+        const std::uint8_t* first = row + static_cast<std::ptrdiff_t>(sx.first) * C;
+        const std::uint8_t* last = row + static_cast<std::ptrdiff_t>(sx.last) * C;
+        for (std::size_t c = 0; c < inner.size(); ++c) {
+            sum[c] += A(sx.w_first * S(first[c])) + A(inner[c]);
+            if (sx.last > sx.first) sum[c] += A(sx.w_last * S(last[c]));
+        }
+    }
+};
+
+// Cell means over the W x H cells of the rows [top_row, height) of `img`, of the C values per
+// pixel whose span sums `spans` (PixelSpans, ByteSpans) adds up. False (`out` untouched) for an
+// unusable image or ROI.
+template <int W, int H, int C, num::Real S, class SpanFn>
+bool area_downsample_spans(const ImageView& img, int top_row,
+                           const std::array<Grid<W, H, S>*, static_cast<std::size_t>(C)>& out,
+                           const SpanFn& spans) noexcept {
     using A = num::Wide<S>;
     if (!img.valid() || top_row < 0 || img.height - top_row < H || img.width < W) return false;
     std::array<Span<S>, static_cast<std::size_t>(W)> xs{};
@@ -112,15 +158,8 @@ bool area_downsample_with(const ImageView& img, int top_row,
             const std::uint8_t* row =
                 img.data + static_cast<std::ptrdiff_t>(top_row + y) * img.stride_bytes;
             for (int cx = 0; cx < W; ++cx) {
-                const Span<S>& sx = xs[static_cast<std::size_t>(cx)];
                 std::array<A, static_cast<std::size_t>(C)> sum{};
-                for (int x = sx.first; x <= sx.last; ++x) {
-                    const S wx = x == sx.first ? sx.w_first : (x == sx.last ? sx.w_last : one);
-                    const bool end = x == sx.first || x == sx.last;  // inside, x 1 is skipped
-                    std::array<S, static_cast<std::size_t>(C)> v{};
-                    pixel(row, x, v.data());
-                    for (std::size_t c = 0; c < v.size(); ++c) sum[c] += A(end ? wx * v[c] : v[c]);
-                }
+                spans(row, xs[static_cast<std::size_t>(cx)], sum);
                 for (std::size_t c = 0; c < sum.size(); ++c)
                     acc[static_cast<std::size_t>(cx)][c] += wy * sum[c];
             }
@@ -131,6 +170,16 @@ bool area_downsample_with(const ImageView& img, int top_row,
                     S(acc[static_cast<std::size_t>(cx)][c] / cell_area);
     }
     return true;
+}
+
+// Cell means of C per-pixel values (`pixel(row, x, vals)`, PixelSpans) over the W x H cells of
+// the rows [top_row, height) of `img`. False (`out` untouched) for an unusable image or ROI.
+template <int W, int H, int C, num::Real S, class PixelFn>
+bool area_downsample_with(const ImageView& img, int top_row,
+                          const std::array<Grid<W, H, S>*, static_cast<std::size_t>(C)>& out,
+                          PixelFn pixel) noexcept {
+    return area_downsample_spans<W, H, C, S>(img, top_row, out,
+                                             PixelSpans<C, S, PixelFn>{std::move(pixel)});
 }
 
 // Mean intensity (0..255) of each of W x H cells of the rows [top_row, height) of `img`
@@ -146,6 +195,10 @@ bool area_downsample(const ImageView& img, int top_row, Grid<W, H, S>& out) noex
                                                     const Rgb<S> c = yuyv_pixel<S>(row, x);
                                                     v[0] = luma(c.r, c.g, c.b);
                                                 });
+    if constexpr (std::is_floating_point_v<S>) {
+        if (img.channels == 1)
+            return area_downsample_spans<W, H, 1, S>(img, top_row, {&out}, ByteSpans<1, S>{});
+    }
     const int n = img.channels;
     return area_downsample_with<W, H, 1, S>(
         img, top_row, {&out}, [&](const std::uint8_t* row, int x, S* v) noexcept {
@@ -165,6 +218,8 @@ bool area_downsample_rgb(const ImageView& img, int top_row, Grid<W, H, S>& r, Gr
                                                     v[0] = c.r, v[1] = c.g, v[2] = c.b;
                                                 });
     if (img.channels != 3) return false;
+    if constexpr (std::is_floating_point_v<S>)
+        return area_downsample_spans<W, H, 3, S>(img, top_row, {&r, &g, &b}, ByteSpans<3, S>{});
     return area_downsample_with<W, H, 3, S>(img, top_row, {&r, &g, &b},
                                             [](const std::uint8_t* row, int x, S* v) noexcept {
                                                 const std::uint8_t* p = row + 3 * x;
