@@ -9,6 +9,7 @@
 #include <chrono>
 #include <cstdint>
 #include <memory>
+#include <utility>
 #include <vector>
 
 #include "drive/drive_loop.hpp"
@@ -170,11 +171,14 @@ BENCHMARK(BM_LessonRegression);
 // A frame as the car takes it, on a stream of kStreamFrames different frames of the loop (a
 // repeated frame keeps the 4 MB learner's active columns in the cache; a stream reads them
 // from memory, as the car and `solar bench peers` do): the features, the car's whole
-// prediction (CarLearner::drive), and for teaching the lesson: peers' qhebb_frame_us.
+// prediction (CarLearner::drive), and for teaching the lesson from the person's sticks on that
+// frame: peers' qhebb_frame_us. Each benchmark teaches the brain 30 s afresh when it first runs
+// (what the teaching benchmark learned does not carry into the driving one).
 struct Stream {
     static constexpr int kStreamFrames = 64;
     solar::cli::CarLearner car{g_brain};  // first: it forgets what the brain knew
     std::vector<std::vector<std::uint8_t>> pixels;
+    std::vector<std::pair<float, float>> sticks;  // the person's steering and throttle
     solar::hal::Frame format{};
     int top = 0;
     Stream() {
@@ -183,11 +187,12 @@ struct Stream {
         (void)loop.boot();
         while (d->sim.now_s() < 30) (void)loop.step();
         for (int n = 0; n < kStreamFrames; ++n) {
-            (void)loop.step();
+            const drive::StepRecord r = loop.step();
             format = *loop.frame();
             pixels.emplace_back(
                 format.data,
                 format.data + static_cast<std::ptrdiff_t>(format.height) * format.stride_bytes);
+            sticks.emplace_back(r.stick_steer, r.stick_throttle);
         }
         top = settings(*d).roi_top_row;
     }
@@ -197,20 +202,22 @@ struct Stream {
         return drive::DriveLoop<hs::HostSimBoard>::view(f);
     }
 };
-void frame_bench(benchmark::State& state, bool teach) {
-    static Stream s;
+template <bool Teach>
+void frame_bench(benchmark::State& state) {
+    static Stream s;  // one per instantiation: teaching and driving each have theirs
     std::size_t n = 0;
     for (auto _ : state) {
-        if (!s.car.see(s.view(n++), s.top)) state.SkipWithError("no features");
+        const std::size_t i = n++ % s.pixels.size();
+        if (!s.car.see(s.view(i), s.top)) state.SkipWithError("no features");
         benchmark::DoNotOptimize(s.car.drive());
-        if (teach) s.car.learn(0.1f, 0.5f);
+        if constexpr (Teach) s.car.learn(s.sticks[i].first, s.sticks[i].second);
     }
 }
 void BM_FrameTeaching(benchmark::State& s) {
-    frame_bench(s, true);
+    frame_bench<true>(s);
 }
 void BM_FrameDriving(benchmark::State& s) {
-    frame_bench(s, false);
+    frame_bench<false>(s);
 }
 BENCHMARK(BM_FrameTeaching);
 BENCHMARK(BM_FrameDriving);

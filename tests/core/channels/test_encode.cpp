@@ -122,18 +122,21 @@ TEST(EncodeBases, BSplineSumsToOneAndGaussianLooksLikeCos2) {
 }
 
 // What an encoder takes from cos² at once (a cosine and a sine instead of three cosines) is the
-// three values, to float's or double's rounding, and never below 0.
+// three values, to within `tol` absolute (the outer ones cancel near |d| = 1/2), summing to the
+// code's mass 3/2.
 template <class S>
 void cos2_triple_is_the_three_values(double tol) {
     const Cos2Basis c;
     sweep<S>(S(-0.5), S(0.5), 2001, [&](S d) {
         const std::array<S, 3> t = c.triple(d);
         const std::array<S, 3> each = {c(d + S(1)), c(d), c(d - S(1))};
+        double sum = 0;
         for (std::size_t i = 0; i < 3; ++i) {
             EXPECT_NEAR(static_cast<double>(t[i]), static_cast<double>(each[i]), tol)
                 << "d=" << d << " channel " << i;
-            EXPECT_GE(t[i], S(0)) << "d=" << d;
+            sum += static_cast<double>(t[i]);
         }
+        EXPECT_NEAR(sum, 1.5, 3 * tol) << "d=" << d;
     });
 }
 TEST(EncodeBases, Cos2TripleIsTheThreeValuesAtOnce) {

@@ -36,8 +36,8 @@ struct Cos2Basis {
     // The values at d + 1, d and d - 1 (a value's three channels), for |d| ≤ 1/2. In floating
     // point from one cosine and one sine (θ = 2πd/3: cos²(π(d ± 1)/3) = (1 + cos(θ ± 2π/3)) / 2;
     // in float by their series, which this small range needs few terms of),
-    // clamped at 0 where rounding would dip below it at |d ± 1| = 3/2; fixed point evaluates
-    // each.
+    // clamped at 0 where rounding would dip below it at |d ± 1| = 3/2 (the outer two cancel near
+    // there: exact to about 1e-7 absolute in float, not relative); fixed point evaluates each.
     template <num::Real S>
     [[nodiscard]] std::array<S, 3> triple(S d) const noexcept {
         if constexpr (std::is_floating_point_v<S>) {

@@ -818,7 +818,8 @@ private:
             Batch<kColumnBatch> sums, tsums;
             if (m < kColumnBatch) sums.setOnes(), tsums.setZero();
             // P from each column before the change (read once: the stores cannot alias it); a
-            // cos² code's three rows are summed over the batch in registers.
+            // cos² code's three rows are summed over the batch in local accumulators (registers
+            // where they fit: K ≤ 16 with SSE or NEON), not read and written back per column.
             const auto store = [&](int c) noexcept {
                 Link* col = &root_[at(0, cols[c])];
                 S* term = &term_[at(0, cols[c])];
