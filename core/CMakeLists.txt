@@ -16,9 +16,14 @@ target_link_libraries(solar_learn INTERFACE solar::channels)
 
 add_library(solar_core INTERFACE)
 add_library(solar::core ALIAS solar_core)
-target_link_libraries(solar_core INTERFACE solar::channels solar::learn solar::features)
+target_link_libraries(solar_core INTERFACE solar::channels solar::learn solar::features solar::track)
 
 add_library(solar_features INTERFACE)
 add_library(solar::features ALIAS solar_features)
 target_include_directories(solar_features INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/features/include)
 target_link_libraries(solar_features INTERFACE solar::learn)
+
+add_library(solar_track INTERFACE)
+add_library(solar::track ALIAS solar_track)
+target_include_directories(solar_track INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/track/include)
+target_link_libraries(solar_track INTERFACE solar::features)

@@ -36,3 +36,15 @@ solar_add_gtest(NAME test_numeric
   SOURCES numeric/test_fixed.cpp numeric/test_math.cpp
   LIBS solar::numeric
   LABELS unit)
+
+solar_add_gtest(NAME test_track
+  SOURCES track/test_df_tracker.cpp
+  LIBS solar::track
+  LABELS unit)
+
+# Separate binary: it replaces the global allocation functions to count calls.
+solar_add_gtest(NAME test_track_alloc
+  SOURCES track/test_track_no_alloc.cpp
+  LIBS solar::track solar_test_support
+  LABELS unit)
+target_compile_definitions(test_track_alloc PRIVATE EIGEN_RUNTIME_NO_MALLOC)
