@@ -45,7 +45,7 @@ if(SOLAR_BUILD_TESTS)
 endif()
 
 if(SOLAR_BUILD_TOOLS)
-  find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio ml)
+  find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio video ml tracking)
   find_package(CLI11 REQUIRED)
   find_package(nlohmann_json 3 REQUIRED)
   find_package(fmt REQUIRED)

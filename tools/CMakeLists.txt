@@ -6,7 +6,8 @@ target_link_libraries(solar_plot PUBLIC opencv_core PRIVATE opencv_imgproc openc
 
 add_executable(solar solar/main.cpp solar/channels_cmd.cpp solar/sim_cmd.cpp
                      solar/experiment_cmd.cpp solar/replay_cmd.cpp solar/fxcompare_cmd.cpp
-                     solar/log_reader.cpp solar/dataset.cpp solar/peers_cmd.cpp)
+                     solar/log_reader.cpp solar/dataset.cpp solar/peers_cmd.cpp
+                     solar/track_cmd.cpp solar/track_sequences.cpp)
 # The CNN peer of `solar bench peers` (Debian's libtorch-dev), in its own library so that only it
 # compiles against torch's headers; a build without libtorch reports the CNN absent.
 if(SOLAR_WITH_TORCH)
@@ -22,7 +23,7 @@ target_link_libraries(solar PRIVATE solar_cnn_peer)
 add_executable(solar-fx-kernel solar/fx_kernel_main.cpp)
 target_link_libraries(solar-fx-kernel PRIVATE solar::drive solar::warnings)
 add_dependencies(solar solar-fx-kernel)
-target_link_libraries(solar PRIVATE solar::core solar::drive solar::host_sim solar_drive_host_sim opencv_ml opencv_videoio opencv_imgproc opencv_imgcodecs solar_plot CLI11::CLI11 nlohmann_json::nlohmann_json
+target_link_libraries(solar PRIVATE solar::core solar::drive solar::host_sim solar_drive_host_sim opencv_ml opencv_videoio opencv_video opencv_tracking opencv_imgproc opencv_imgcodecs solar_plot CLI11::CLI11 nlohmann_json::nlohmann_json
                                     fmt::fmt solar::warnings)
 # `solar channels` maps run-time channel counts and layouts onto core's compile-time types (21
 # counts x 3 layouts). In any sanitized build (the host-asan preset) that one file is compiled

@@ -8,7 +8,7 @@ packages=(
   build-essential cmake ninja-build pkg-config git
   clang-format clang-tidy
   libeigen3-dev
-  libopencv-dev
+  libopencv-dev libopencv-contrib-dev
   libcli11-dev nlohmann-json3-dev libfmt-dev libtomlplusplus-dev
   googletest libgtest-dev libgmock-dev libbenchmark-dev
   crossbuild-essential-arm64 qemu-user

@@ -26,3 +26,12 @@ if(SOLAR_WITH_TORCH)
   target_include_directories(test_peers PRIVATE ${PROJECT_SOURCE_DIR}/tools)
   add_dependencies(test_peers solar)
 endif()
+
+# `solar bench track --tiny` (every tracker on 20 frames of each sequence) and `solar track`
+# (label sim: about 25 s).
+solar_add_gtest(NAME test_track_cli
+  SOURCES test_track.cpp
+  LIBS nlohmann_json::nlohmann_json opencv_core opencv_imgcodecs opencv_videoio
+  LABELS sim)
+target_compile_definitions(test_track_cli PRIVATE SOLAR_CLI="$<TARGET_FILE:solar>")
+add_dependencies(test_track_cli solar photos)

@@ -20,18 +20,15 @@
 
 #include "solar/peers_score.hpp"
 
+#include "cli_run.hpp"
+
 namespace {
 
 namespace fs = std::filesystem;
 
+using solar::test::read_json;
 int run(const std::string& args) {
-    const int rc = std::system((std::string(SOLAR_CLI) + " " + args + " >/dev/null 2>&1").c_str());
-    return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-}
-
-nlohmann::json read_json(const fs::path& p) {
-    std::ifstream f(p);
-    return nlohmann::json::parse(f);
+    return solar::test::run_cli(args);
 }
 
 // Index entries of one record type in NAME.sidx (drive log format, apps/drive/README.md).

@@ -35,6 +35,7 @@
 #include "machine.hpp"
 #include "peers_score.hpp"
 #include "plot/plot.hpp"
+#include "progress.hpp"
 
 namespace solar::cli {
 namespace {
@@ -48,32 +49,6 @@ drive::Brain g_peers_brain;  // static storage, as on the car
 double seconds_since(Clock::time_point t0) {
     return std::chrono::duration<double>(Clock::now() - t0).count();
 }
-
-// A progress bar on stderr: `label [#####     ]  42 %`.
-class Progress {
-public:
-    Progress(std::string label, std::size_t total, bool on)
-        : label_(std::move(label)), total_(std::max<std::size_t>(total, 1)), on_(on) {}
-    ~Progress() {
-        if (on_ && shown_ >= 0) std::cerr << "\n";
-    }
-    Progress(const Progress&) = delete;
-    Progress& operator=(const Progress&) = delete;
-    void tick(std::size_t done) {
-        const int pct = static_cast<int>(100 * std::min(done, total_) / total_);
-        if (!on_ || pct == shown_) return;
-        shown_ = pct;
-        std::cerr << fmt::format("\r  {:<28} [{:<30}] {:3d} %", label_,
-                                 std::string(static_cast<std::size_t>(pct * 30 / 100), '#'), pct)
-                  << std::flush;
-    }
-
-private:
-    std::string label_;
-    std::size_t total_;
-    bool on_;
-    int shown_ = -1;
-};
 
 // ---- The dataset in memory ----------------------------------------------------------------
 

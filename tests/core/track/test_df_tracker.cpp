@@ -230,12 +230,13 @@ TEST(DfTracker, APureTranslationIsFoundExactly) {
 
 TEST(DfTracker, MotionPredictionFollowsATargetFasterThanTheSearchRadius) {
     // Speeds 4, 8, 12 and 16 pixels a frame: beyond the radius of 6 from the second frame on,
-    // 4 from the prediction (the last motion) every time.
+    // 4 from the prediction (the last motion, unsmoothed) every time.
     const Image im = texture(240, 80, 4);
     for (const float gain : {1.f, 0.f}) {
         SCOPED_TRACE(gain);
         TrackParams p;
         p.motion_gain = gain;
+        p.motion_smoothing = 1;
         auto t = std::make_unique<Tracker>();
         ASSERT_TRUE(t->set_params(p));
         ASSERT_EQ(t->init(im.view(), {40, 30, 16, 16}), TrackStatus::kOk);
@@ -265,7 +266,9 @@ TEST(DfTracker, AConstantPatchHasNoPreferredShift) {
     ASSERT_TRUE(r.ok());
     EXPECT_EQ(r.box.x, 24.f);
     EXPECT_EQ(r.box.y, 24.f);
-    EXPECT_EQ(r.evaluations, 2 * 9);       // both scales look at the 8 neighbours once, and stop
+    // No descent takes a step: the coarse start and its 8 neighbours, the grid's 8 other starts
+    // (every 6 over ±6) and the first one's 3 neighbours in the area, the fine start and its 8.
+    EXPECT_EQ(r.evaluations, 9 + 8 + 3 + 9);
     EXPECT_NEAR(r.coherence, 1.f, 0.05f);  // one grey level everywhere: every pixel coherent
 }
 

@@ -58,18 +58,22 @@ enum class Compare : std::uint8_t {
 struct TrackParams {
     float learn_rate = 0.05f;  // λ of the power update [thesis: 0.05]
     float q = 4.f;  // power of the update: 1 = running mean (EDFT), large = max [thesis: 4]
-    Compare compare = Compare::kSpread;
-    float sigma_fine = 1.f;       // spatial smoothing of the fine field, patch pixels [thesis: 1]
-    float sigma_coarse = 2.f;     // ... and of the coarse one, searched first [thesis: 2]
-    float coherence_bias = 0.1f;  // the constant added to a pixel's coherence (kCoherence) [ours]
-    float spread_floor = 0.25f;   // the smallest spread a pixel is weighted by, channels [ours]
-    float motion_gain = 1.f;      // the start is the last position + gain × the last motion [ours]
+    Compare compare = Compare::kCoherence;  // measured best (tools/solar/track_cmd.cpp)
+    float sigma_fine = 1.f;         // spatial smoothing of the fine field, patch pixels [thesis: 1]
+    float sigma_coarse = 2.f;       // ... and of the coarse one, searched first [thesis: 2]
+    float coherence_bias = 0.1f;    // the constant added to a pixel's coherence (kCoherence) [ours]
+    float spread_floor = 0.25f;     // the smallest spread a pixel is weighted by, channels [ours]
+    float motion_gain = 1.f;        // the start is the last position + gain × the motion [ours]
+    float motion_smoothing = 0.5f;  // the motion: a running mean of the last ones, this rate [ours]
+    int grid_step =
+        6;  // also descend from the best of a grid of starts this far apart (0: no) [ours]
 
     [[nodiscard]] bool valid() const noexcept {
         return learn_rate > 0 && learn_rate <= 1 && q >= 1 && q <= 64 && sigma_fine > 0 &&
                sigma_fine <= 2 && sigma_coarse > 0 && sigma_coarse <= 2 && coherence_bias >= 0 &&
                std::isfinite(coherence_bias) && spread_floor > 0 && std::isfinite(spread_floor) &&
-               motion_gain >= 0 && motion_gain <= 2;
+               motion_gain >= 0 && motion_gain <= 2 && motion_smoothing > 0 &&
+               motion_smoothing <= 1 && grid_step >= 0;
     }
 };
 
@@ -174,14 +178,35 @@ public:
             by = -pdy;
         }
         descend(kCoarse, bx, by);
+        // A jump the prediction did not foresee (a shaken camera) lies outside that descent's
+        // basin: descend also from the closest of a grid of starts over the search area, and
+        // keep the lower of the two minima.
+        if (params_.grid_step > 0) {
+            const int step = params_.grid_step, reach = R / step * step;
+            int gx = 0, gy = 0;
+            float g_best = std::numeric_limits<float>::infinity();
+            for (int y = -reach; y <= reach; y += step)
+                for (int x = -reach; x <= reach; x += step)
+                    if (const float d = distance(kCoarse, x, y); d < g_best) {
+                        g_best = d;
+                        gx = x;
+                        gy = y;
+                    }
+            descend(kCoarse, gx, gy);
+            if (distance(kCoarse, gx, gy) < distance(kCoarse, bx, by)) {
+                bx = gx;
+                by = gy;
+            }
+        }
         descend(kFine, bx, by);
         r.evaluations = evaluations_;
         r.distance = distance(kFine, bx, by);
         learn(bx, by);
         const float new_cx = box_.cx() + float(pdx + bx) * sx;
         const float new_cy = box_.cy() + float(pdy + by) * sy;
-        velocity_x_ = new_cx - box_.cx();
-        velocity_y_ = new_cy - box_.cy();
+        const float a = params_.motion_smoothing;
+        velocity_x_ = (1 - a) * velocity_x_ + a * (new_cx - box_.cx());
+        velocity_y_ = (1 - a) * velocity_y_ + a * (new_cy - box_.cy());
         box_.x = new_cx - box_.w / 2;
         box_.y = new_cy - box_.h / 2;
         r.box = box_;
