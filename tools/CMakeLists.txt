@@ -35,8 +35,9 @@ endif()
 
 # No test runs the benchmarks: a build that only tests (host-asan) leaves them out.
 if(SOLAR_BUILD_BENCHMARKS)
-  add_executable(solar-bench-core bench/bench_core.cpp bench/bench_learn.cpp)
+  add_executable(solar-bench-core bench/bench_core.cpp bench/bench_learn.cpp bench/bench_track.cpp)
   target_link_libraries(solar-bench-core PRIVATE solar::core benchmark::benchmark solar::warnings)
+  target_include_directories(solar-bench-core PRIVATE ${PROJECT_SOURCE_DIR}/apps/selftest)  # track_probe
 
   add_executable(solar-bench-sim bench/bench_sim.cpp)
   target_link_libraries(solar-bench-sim PRIVATE solar::host_sim benchmark::benchmark

@@ -10,7 +10,7 @@ target_include_directories(solar_golden PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(solar_golden PUBLIC solar::core PRIVATE solar::warnings)
 
 # The checks, shared with solar-drive's pre-arm checks on the car.
-add_library(solar_selftest_checks STATIC checks.cpp check_loop.cpp)
+add_library(solar_selftest_checks STATIC checks.cpp check_loop.cpp check_track.cpp)
 target_include_directories(solar_selftest_checks PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(solar_selftest_checks PUBLIC solar::linux_car solar::drive solar_golden
                       PRIVATE solar::warnings)
@@ -20,7 +20,7 @@ if(SOLAR_BOARD STREQUAL "linux_car")
   # The same checks for the drive built with the fixed-point learner (solar-drive-fixed),
   # compiled apart: check_loop.cpp holds a drive::Brain, whose learner type the define changes
   # (one program must not see two definitions of it).
-  add_library(solar_selftest_checks_fixed STATIC checks.cpp check_loop.cpp)
+  add_library(solar_selftest_checks_fixed STATIC checks.cpp check_loop.cpp check_track.cpp)
   target_include_directories(solar_selftest_checks_fixed PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(solar_selftest_checks_fixed PUBLIC solar::linux_car solar::drive
                         solar_golden PRIVATE solar::warnings)

@@ -55,8 +55,9 @@ Outcome check_watchdog(Context& c) noexcept;
 Outcome check_loop(Context& c) noexcept;
 Outcome check_golden(Context& c) noexcept;
 Outcome check_golden_fixed(Context& c) noexcept;
+Outcome check_tracker(Context& c) noexcept;
 
-inline constexpr std::array<Check, 9> kChecks{{
+inline constexpr std::array<Check, 10> kChecks{{
     {"camera", true, true, check_camera},
     {"servo", true, true, check_servo},
     {"can", true, true, check_can},
@@ -66,6 +67,7 @@ inline constexpr std::array<Check, 9> kChecks{{
     {"learner_golden", true, true, check_golden},
     {"learner_golden_fixed", true, true, check_golden_fixed},
     {"control_loop", true, false, check_loop},
+    {"tracker", true, false, check_tracker},
 }};
 
 // Opens every device once (CAN only if an interface is configured) and returns the checks

@@ -1,4 +1,5 @@
-// solar-bench-core: encode and decode cost per value for N = 7, 15, 31 channels, float and double.
+// solar-bench-core: encode and decode cost per value for N = 7, 15, 31 channels, float and double
+// (the learner in bench_learn.cpp, the tracker in bench_track.cpp).
 #include <benchmark/benchmark.h>
 
 #include <solar/channels/channels.hpp>
