@@ -16,6 +16,7 @@
 #include "drive/brain.hpp"
 #include "drive/can_protocol.hpp"
 #include "drive/config.hpp"
+#include "drive/follow.hpp"
 #include "drive/modes.hpp"
 #include "solar/hal/interfaces.hpp"
 
@@ -49,10 +50,13 @@ struct Settings {
     // says it may (match >= match_high and coherence >= coherence_high of the learner's params),
     // its own steering is a lesson at this rate. 0: off (the default; see the README's figures).
     double self_reinforce_rate = 0;
+    // Person following by a tracked box (follow.hpp; the loop needs a Follower: use_follower).
+    FollowSettings follow;
 
     // Why the car cannot be driven with these settings (empty: it can).
     [[nodiscard]] constexpr std::string_view error() const noexcept {
         if (const std::string_view e = safety.error(); !e.empty()) return e;
+        if (const std::string_view e = follow.error(); !e.empty()) return e;
         if (!(steer_limit_rad > 0) || !(max_speed_mps > 0))
             return "the steering limit and the full-throttle speed must be positive";
         if (!(steer_rate_per_s > 0) || !(throttle_rise_per_s > 0))
@@ -87,7 +91,10 @@ struct StepRecord {
     float stick_steer = 0, stick_throttle = 0;  // the person's sticks, -1..1
     float out_steer = 0, out_throttle = 0;      // what went to the servos, normalised
     bool predicted = false;                     // the learner had a mode to offer
-    float pred_steer = 0;                       // the learner's steering (chosen mode, refined)
+    bool follow_trusted = false;  // person following: the tracked box is where the person is
+    bool followed = false;        // ... and the box's learner had a steering to offer
+    float follow_steer = 0, follow_throttle = 0;
+    float pred_steer = 0;        // the learner's steering (chosen mode, refined)
     float pred_steer_assoc = 0;  // ... the chosen mode's own value before the regression
     float pred_throttle = 0;
     float evidence = 0, coherence = 0, match = 0;
@@ -181,6 +188,14 @@ public:
         return r;
     }
 
+    // Person following by a tracked box: the Follower (1.2 MB, static storage) the loop tracks,
+    // learns and steers with where Settings::follow is enabled. Call before the first step.
+    void use_follower(Follower& f) noexcept {
+        follower_ = &f;
+        follower_->reset();
+    }
+    [[nodiscard]] const Follower* follower() const noexcept { return follower_; }
+
     // A pre-arm check failed (e.g. the board's self-test at start-up): the car never arms, and
     // boot() reports `why`. Call before boot(); `why` must outlive the loop.
     void refuse(std::string_view why) noexcept {
@@ -254,27 +269,33 @@ public:
         if (features_ok) b_.thumb_to_float();
         if (features_ok) predict(r);
         update_confidence(r, features_ok, t0);
+        follow(r);
 
         // Outputs.
         double steer = 0, throttle = 0;
         if (!a.neutral) {
+            // Following a person, the box's learner steers while the box is trusted.
             if (a.person_steers)
                 steer = in.stick_steer;
+            else if (a.learner_steers && r.followed)
+                steer = r.follow_steer;
             else if (a.learner_steers && r.predicted)
                 steer = r.pred_steer;
             if (a.person_throttles)
                 throttle = in.stick_throttle;
-            else if (a.learner_throttles && r.predicted)
-                throttle = static_cast<double>(r.pred_throttle) *
+            else if (a.learner_throttles && (r.followed || r.predicted))
+                throttle = static_cast<double>(r.followed ? r.follow_throttle : r.pred_throttle) *
                            (r.needs_supervision ? s_.cautious_throttle : 1.0);
             if (a.learner_throttles && speed_limit_mps_)
                 throttle = std::min(throttle, *speed_limit_mps_ / s_.max_speed_mps);
-            if (a.learner_steers && !r.predicted) throttle = 0;  // nothing to steer by: stop
+            if (a.learner_steers && !r.predicted && !r.followed)
+                throttle = 0;  // nothing to steer by: stop
         }
         apply_outputs(steer, throttle, a.neutral, t0, r);
 
         // Learning: the person's own commands are the lesson.
         if (a.lesson && features_ok) learn(in, r);
+        if (a.lesson && r.follow_trusted) follower_->learn(in.stick_steer, in.stick_throttle);
         // Feedback judges what the car did: only while it drove itself.
         if (in.command && in.command->feedback != can::Feedback::kNone && a.learner_steers &&
             features_ok && r.predicted) {
@@ -455,6 +476,26 @@ private:
                 r.pred_throttle = std::clamp(static_cast<float>(ts.mode().value), 0.f, 1.f);
         }
         r.predicted = true;
+    }
+
+    // Person following: the tracker starts on the first frame while armed (the person stands in
+    // the start box), then follows the box in every frame until it loses the person; disarmed,
+    // it stops, and starts again when the car is armed anew.
+    void follow(StepRecord& r) noexcept {
+        if (!follower_ || !s_.follow.enabled) return;
+        if (!modes_.armed()) {
+            follower_->stop();
+            return;
+        }
+        if (!frame_) return;
+        const features::ImageView v = view(*frame_);
+        if (!follower_->started()) {
+            if (!follower_->start(v, s_.follow)) return;
+        } else {
+            (void)follower_->observe(v, s_.follow);
+        }
+        r.follow_trusted = follower_->trusted();
+        r.followed = follower_->predict(r.follow_steer, r.follow_throttle);
     }
 
     void update_confidence(StepRecord& r, bool features_ok, hal::StampNs now_ns) noexcept {
@@ -665,6 +706,7 @@ private:
 
     Devices& d_;
     Brain& b_;
+    Follower* follower_ = nullptr;
     Settings s_;
     ModeMachine modes_;
     channels::Encoder<channels::Cos2Basis, config::SteerLayout> steer_enc_;

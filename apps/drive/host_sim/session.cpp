@@ -31,6 +31,26 @@ Settings settings_for(const hs::Simulation& sim) {
     return s;
 }
 
+std::optional<track::Box> person_box(const hs::Simulation& sim) {
+    const auto who = sim.person();
+    if (!who || !sim.scenario().person) return std::nullopt;
+    const hs::Pose2 cam = sim.vehicle().camera_pose();
+    const double dx = (*who)[0] - cam.x_m, dy = (*who)[1] - cam.y_m;
+    const double c = std::cos(cam.heading_rad), sn = std::sin(cam.heading_rad);
+    const double fwd = c * dx + sn * dy, left = -sn * dx + c * dy;
+    const double r = sim.scenario().person->radius_m;
+    double ub = 0, vb = 0, ut = 0, vt = 0, ul = 0, vl = 0;
+    const hs::Renderer& cam_r = sim.renderer();
+    if (!cam_r.project(fwd, left, 0, ub, vb) || !cam_r.project(fwd, left, 0.9, ut, vt) ||
+        !cam_r.project(fwd, left + r, 0, ul, vl))
+        return std::nullopt;
+    const double half_w = std::abs(ub - ul);
+    const double top = std::max(0.0, vt), bottom = std::min(double(cam_r.height()), vb);
+    if (!(bottom - top >= 4) || !(half_w >= 2)) return std::nullopt;
+    return track::Box{static_cast<float>(ub - half_w), static_cast<float>(top),
+                      static_cast<float>(2 * half_w), static_cast<float>(bottom - top)};
+}
+
 cv::Scalar mode_colour(Mode m) {
     switch (m) {
         case Mode::kTeach:
@@ -94,7 +114,20 @@ SessionResult run_session(const SessionOptions& o, Brain& brain, const StepHook&
     hs::Simulation& sim = dev->sim;
     Settings settings = settings_for(*dev);
     settings.self_reinforce_rate = o.self_reinforce_rate;
+    // The follower (1.2 MB of tracker) in static storage, as on the car; each session resets it.
+    static Follower follower;
+    if (o.follow_tracker && res.follows) {
+        const auto box = person_box(sim);
+        if (!box) {
+            res.error = "the person is not in view at the start: no box to start following";
+            return res;
+        }
+        settings.follow.enabled = true;
+        settings.follow.start_box = *box;
+        res.follow_start_box = *box;
+    }
     auto loop = std::make_unique<Loop>(*dev, brain, settings);
+    if (settings.follow.enabled) loop->use_follower(follower);
     res.boot = loop->boot();
     if (!res.boot.ok()) {
         res.error = "the car refuses to arm: " + std::string(res.boot.refused);
@@ -125,6 +158,7 @@ SessionResult run_session(const SessionOptions& o, Brain& brain, const StepHook&
     double t_hand_over = o.teach_s;
     hs::Metrics at_hand_over;
     double sum_offset = 0, n_offset = 0, in_band = 0, n_follow = 0, flagged = 0, n_driving = 0;
+    double box_steered = 0, box_iou = 0, n_box = 0;
     // Self-assessment: when the flag was last up while the car drove, and the car's mode before.
     double flag_up_s = -1e9;
     Mode before = Mode::kDisarmed;
@@ -153,6 +187,13 @@ SessionResult run_session(const SessionOptions& o, Brain& brain, const StepHook&
         }
         const StepRecord r = loop->step();
         ++step;
+        if (settings.follow.enabled && r.have_frame && loop->follower()->started()) {
+            // The tracked box against where the person's legs and body are (the frame's view).
+            if (const auto truth = person_box(sim)) {
+                box_iou += double(track::iou(loop->follower()->last().box, *truth));
+                n_box += 1;
+            }
+        }
         if (r.mode == Mode::kFailsafe) ++res.failsafe_steps;
         if (hook) hook(*dev, *loop, r);
         if (rec) {
@@ -195,6 +236,7 @@ SessionResult run_session(const SessionOptions& o, Brain& brain, const StepHook&
                 const double d = std::hypot((*who)[0] - pose.x_m, (*who)[1] - pose.y_m);
                 in_band += std::abs(d - follow_m) <= band_m ? 1 : 0;
                 n_follow += 1;
+                box_steered += r.followed ? 1 : 0;
             }
             const auto& obstacles = sim.scenario().obstacles;
             for (std::size_t i = 0; i < obstacles.size(); ++i) {
@@ -241,6 +283,8 @@ SessionResult run_session(const SessionOptions& o, Brain& brain, const StepHook&
         if (!planned.empty() && end.forks[i].taken == planned) ++res.fork_correct;
     }
     res.follow_in_band_pct = n_follow > 0 ? 100.0 * in_band / n_follow : 0;
+    res.follow_box_steered_pct = n_follow > 0 ? 100.0 * box_steered / n_follow : 0;
+    res.follow_box_iou_mean = n_box > 0 ? box_iou / n_box : 0;
     res.supervision_flag_pct = n_driving > 0 ? 100.0 * flagged / n_driving : 0;
     res.takeovers = takeovers;
     res.flag_recall_pct = takeovers > 0 ? 100.0 * flagged_takeovers / takeovers : 100.0;

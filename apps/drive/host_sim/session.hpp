@@ -38,6 +38,9 @@ struct SessionOptions {
     bool trace = true;                       // keep a per-step trace for the report
     std::string record;  // drive log stem (writes record.slog and record.sidx); empty: none
     double self_reinforce_rate = 0;  // Settings::self_reinforce_rate (0: off)
+    // Person following by a tracked box (Settings::follow): the tracker starts on the box where
+    // the person stands in the first frame, as a car builder would configure it.
+    bool follow_tracker = false;
 };
 
 struct TracePoint {
@@ -70,6 +73,11 @@ struct SessionResult {
     // Share of the steps the car itself drove (auto, not the safety driver's override) at the
     // set distance from the person, within the band.
     double follow_in_band_pct = 0;
+    // With follow_tracker: the steps the car drove itself steering by the tracked box (share of
+    // them), and the box's overlap with the person's true box (mean over the session's frames).
+    double follow_box_steered_pct = 0;
+    double follow_box_iou_mean = 0;
+    track::Box follow_start_box;
     int obstacle_passages = 0;      // obstacles the car came within 1 m of and left behind
     int obstacle_own_passages = 0;  // ... with nobody but the car driving while it was near
     // Share of the steps the car drove itself (auto modes, not the person's take-overs) with the
@@ -99,6 +107,10 @@ SessionResult run_session(const SessionOptions& o, Brain& brain, const StepHook&
 
 // The settings the firmware uses on this simulated car (board description of host_sim).
 Settings settings_for(const Devices& d);
+
+// Where the person's legs and body (up to 0.9 m) appear in the camera's image now, or nothing
+// (no person, behind the camera).
+std::optional<track::Box> person_box(const solar::host_sim::Simulation& sim);
 
 // BGR colour of each mode on the map (teach blue, auto green, override red, ...).
 cv::Scalar mode_colour(Mode m);

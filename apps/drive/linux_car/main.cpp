@@ -23,7 +23,8 @@ void on_signal(int) {
 }
 
 lc::CarConfig g_cfg = lc::kDefaultCar;
-drive::Brain g_brain;  // the learner: static storage
+drive::Brain g_brain;        // the learner: static storage
+drive::Follower g_follower;  // person following by a tracked box (1.2 MB), if configured
 std::array<char, 256> g_refusal{};
 
 const char* bus_state_name(solar::hal::BusState s) {
@@ -48,6 +49,10 @@ drive::Settings settings_for(const lc::CarConfig& c) {
     s.max_speed_mps = c.max_speed_mps;
     s.safety.heartbeat_required = c.heartbeat_required;
     s.safety.heartbeat_timeout_ns = c.heartbeat_timeout_ms * solar::hal::kNsPerMs;
+    s.follow.enabled = c.follow_tracker;
+    s.follow.start_box = {c.follow_start_box_px[0], c.follow_start_box_px[1],
+                          c.follow_start_box_px[2], c.follow_start_box_px[3]};
+    s.follow.lost_distance = static_cast<float>(c.follow_lost_distance);
     if (c.rc_kind == lc::RcKind::kCanBridge) {  // a gamepad's pulses are 1000..2000 by design
         s.rc_steer = c.rc_steer;
         s.rc_throttle = c.rc_throttle;
@@ -75,6 +80,7 @@ int main(int argc, char** argv) {
     std::printf("solar-drive: pre-arm checks\n");
     const auto checks = solar::selftest::run_checks(ctx, true, stdout);
     static drive::DriveLoop<lc::LinuxCarBoard> loop(dev, g_brain, settings_for(g_cfg));
+    if (g_cfg.follow_tracker) loop.use_follower(g_follower);
     if (checks.mandatory_failed > 0) {
         // Refused: the car never arms in this run. It exits (3) so that systemd, which restarts
         // it, runs the checks again: a gamepad paired or a camera plugged in later is found.

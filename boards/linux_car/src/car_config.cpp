@@ -69,8 +69,29 @@ public:
                       {"max_speed_mps", [&](const toml::node& n, const std::string& q) {
                            cfg_.max_speed_mps = real(n, q, 0.1, 30);
                        }}});
+            else if (k == "follow")
+                keys(*t, "follow",
+                     {{"tracker",
+                       [&](const toml::node& n, const std::string& q) {
+                           if (!follow_line_) follow_line_ = n.source().begin.line;
+                           cfg_.follow_tracker = boolean(n, q);
+                       }},
+                      {"start_box_px",
+                       [&](const toml::node& n, const std::string& q) {
+                           follow_line_ = n.source().begin.line;
+                           const toml::array* a = n.as_array();
+                           if (!a || a->size() != 4)
+                               fail(n, q, "expected [x, y, w, h] in camera pixels");
+                           for (std::size_t i = 0; i < 4; ++i)
+                               cfg_.follow_start_box_px[i] =
+                                   static_cast<float>(real(*a->get(i), q, 0, 4096));
+                       }},
+                      {"lost_distance", [&](const toml::node& n, const std::string& q) {
+                           cfg_.follow_lost_distance = real(n, q, 0.01, 2);
+                       }}});
             else
-                fail(node, k, "unknown section (camera, servo, rc, can, storage, watchdog, drive)");
+                fail(node, k,
+                     "unknown section (camera, servo, rc, can, storage, watchdog, drive, follow)");
         }
     }
 
@@ -164,6 +185,14 @@ public:
             fail_at(roi_line_, "camera.roi_top_row",
                     "leaves fewer than 16 image rows below it (camera.height " +
                         std::to_string(cfg_.camera_height) + ")");
+        const auto& box = cfg_.follow_start_box_px;
+        if (cfg_.follow_tracker &&
+            (box[2] < 4 || box[3] < 4 || box[0] + box[2] > float(cfg_.camera_width) ||
+             box[1] + box[3] > float(cfg_.camera_height)))
+            fail_at(follow_line_, "follow.start_box_px",
+                    "with tracker = true, a box of at least 4 x 4 inside the " +
+                        std::to_string(cfg_.camera_width) + " x " +
+                        std::to_string(cfg_.camera_height) + " image is needed");
     }
 
 private:
@@ -172,7 +201,7 @@ private:
         s << name_ << ":" << line << ": " << key << ": " << what;
         throw ConfigError{s.str()};
     }
-    long steer_line_ = 0, throttle_line_ = 0, roi_line_ = 0;
+    long steer_line_ = 0, throttle_line_ = 0, roi_line_ = 0, follow_line_ = 0;
 
     void camera(const toml::table& t) {
         keys(t, "camera",

@@ -25,8 +25,9 @@ std::string seed_name(const std::optional<unsigned long long>& s) {
 // `route`: the navigator's plan (empty: the taught one).
 dh::SessionResult drive(const std::string& scenario, std::optional<unsigned long long> seed,
                         int laps, double auto_s = 0, std::vector<std::string> route = {},
-                        bool route_priors = true) {
+                        bool route_priors = true, bool follow_tracker = false) {
     dh::SessionOptions o;
+    o.follow_tracker = follow_tracker;
     o.route = std::move(route);
     o.route_priors = route_priors;
     o.scenario = scenario;
@@ -211,6 +212,28 @@ TEST(ClosedLoop, PersonFollowingStaysInTheDistanceBandOnItsOwn) {
         EXPECT_GE(r.follow_in_band_pct, 90.0) << seed_name(seed);  // the car's own steps only
         EXPECT_LE(r.interventions, 2) << seed_name(seed);
         EXPECT_EQ(r.collisions, 0) << seed_name(seed);
+    }
+}
+
+// Issue [9]: person following by the person's tracked box (follow.hpp), started on the box where
+// the person stands at the start. Where the tracker keeps the person (the shipped seed, seed 1)
+// the car steers by the box nearly all the time and stays in the band on its own; where it loses
+// them (seed 2, at 118 s, the person leaving the image at close range) it says so, never trusts
+// the box again, and the road learner follows on as without the tracker.
+TEST(ClosedLoop, PersonFollowingByTheTrackedBoxStaysInTheDistanceBand) {
+    for (const auto& seed : kSeeds) {
+        const dh::SessionResult r = drive("person", seed, 0, 180, {}, true, true);
+        ASSERT_TRUE(r.error.empty()) << r.error;
+        EXPECT_GE(r.auto_s, 179.0) << seed_name(seed);
+        EXPECT_GE(r.follow_in_band_pct, 90.0) << seed_name(seed);
+        EXPECT_LE(r.interventions, 1) << seed_name(seed);
+        EXPECT_EQ(r.collisions, 0) << seed_name(seed);
+        if (seed == 2ULL) {
+            EXPECT_LT(r.follow_box_steered_pct, 50.0);  // lost, and not trusted again
+        } else {
+            EXPECT_GE(r.follow_box_steered_pct, 85.0) << seed_name(seed);
+            EXPECT_GE(r.follow_box_iou_mean, 0.35) << seed_name(seed);  // on the person
+        }
     }
 }
 

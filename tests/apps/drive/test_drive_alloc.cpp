@@ -1,4 +1,5 @@
-// Zero heap allocations across 10^4 steps of the drive loop after start-up: teaching, the
+// Zero heap allocations across 10^4 steps of the drive loop after start-up (also following a
+// person by the tracked box): teaching, the
 // hand-over, autonomous driving and the safety driver's overrides, CAN commands with every
 // route prior, speed limits and feedback, a failsafe, a CAN disarm and re-arming through the
 // switch, telemetry, drive log recording and periodic model saves; with Eigen's own malloc check
@@ -16,9 +17,16 @@
 namespace solar::drive::test {
 namespace {
 
-void no_allocation_over_ten_thousand_steps(const std::string& scenario) {
+Follower g_follower;  // 1.2 MB of tracker: static storage, as on the car
+
+void no_allocation_over_ten_thousand_steps(const std::string& scenario, bool follow = false) {
     // Handed over early (20 s of teaching), so the safety driver overrides now and then.
-    HarshCar car(scenario, {}, 20);
+    HarshCar car(scenario, {}, 20, temp_dir("harsh"), 30, [&](Settings& s) {
+        if (!follow) return;
+        s.follow.enabled = true;
+        s.follow.start_box = {72, 6, 16, 31};  // where person.json's person stands at the start
+    });
+    if (follow) car.loop->use_follower(g_follower);
     const std::string dir = temp_dir("alloc");
     log::Writer rec;
     const auto& cam = car.dev->sim.scenario().camera;
@@ -74,6 +82,9 @@ void no_allocation_over_ten_thousand_steps(const std::string& scenario) {
     EXPECT_GT(car.loop->counters().lessons, 500u);  // 20 s of teaching and the overrides
     EXPECT_GT(car.loop->counters().reinforcements, 10u);
     EXPECT_GT(rec.bytes(), 1'000'000u);
+    if (follow) {
+        EXPECT_TRUE(g_follower.started());  // re-armed after the failsafe: started again
+    }
     rec.close();
 }
 
@@ -84,6 +95,11 @@ TEST(DriveLoopAlloc, NoAllocationOverTenThousandSteps) {
 // The camera-like renderer and its helper thread, on photographs: no heap per frame either.
 TEST(DriveLoopAlloc, NoAllocationOverTenThousandStepsWithTheCameraLikeRenderer) {
     no_allocation_over_ten_thousand_steps("suite/s_bends");
+}
+
+// Person following by the tracked box (follow.hpp): its tracker and learners allocate nothing.
+TEST(DriveLoopAlloc, NoAllocationOverTenThousandStepsFollowingThePersonByTheTrackedBox) {
+    no_allocation_over_ten_thousand_steps("person", true);
 }
 
 // Kept where the optimiser cannot prove an allocation unused and drop it.

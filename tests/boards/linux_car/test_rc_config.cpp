@@ -141,6 +141,11 @@ dead_band = 0.1
 
 [can]
 interface = "vcan0"
+
+[follow]
+tracker = true
+start_box_px = [60, 20, 16, 38]
+lost_distance = 0.25
 )",
                                            "car.toml", c);
     ASSERT_EQ(e, "");
@@ -156,6 +161,10 @@ interface = "vcan0"
     EXPECT_EQ(c.gamepad.mode_buttons[1], 305);
     EXPECT_DOUBLE_EQ(c.gamepad.dead_band, 0.1);
     EXPECT_EQ(c.can_interface.view(), "vcan0");
+    EXPECT_TRUE(c.follow_tracker);
+    EXPECT_EQ(c.follow_start_box_px[1], 20.f);
+    EXPECT_EQ(c.follow_start_box_px[3], 38.f);
+    EXPECT_DOUBLE_EQ(c.follow_lost_distance, 0.25);
 }
 
 TEST(CarConfig, EveryErrorNamesFileLineAndKeyAndChangesNothing) {
@@ -185,6 +194,13 @@ TEST(CarConfig, EveryErrorNamesFileLineAndKeyAndChangesNothing) {
         {"[rc]\nsteer_us = [1500, 1000, 2000]\n", "car.toml:2: rc.steer_us: needs min < centre"},
         {"[can]\nheartbeat_timeout_ms = 500\n",
          "car.toml:2: can.heartbeat_timeout_ms: must be in 20..250"},
+        {"[follow]\nstart_box_px = [1, 2, 3]\n",
+         "car.toml:2: follow.start_box_px: expected [x, y, w, h]"},
+        {"[follow]\ntracker = true\n",
+         "car.toml:2: follow.start_box_px: with tracker = true, a box of at least 4 x 4"},
+        {"[follow]\ntracker = true\nstart_box_px = [300, 20, 40, 40]\n",
+         "car.toml:3: follow.start_box_px: with tracker = true, a box of at least 4 x 4 inside "
+         "the 320 x 240"},
     };
     for (const auto& k : cases) {
         CarConfig c = kDefaultCar;
@@ -215,6 +231,8 @@ TEST(CarConfig, TheShippedConfigLoadsAndHoldsTheDefaults) {
     EXPECT_EQ(c.gamepad.steer_invert, kDefaultCar.gamepad.steer_invert);
     EXPECT_EQ(c.can_interface.view(), kDefaultCar.can_interface.view());
     EXPECT_EQ(c.watchdog_timeout_s, kDefaultCar.watchdog_timeout_s);
+    EXPECT_EQ(c.follow_tracker, kDefaultCar.follow_tracker);
+    EXPECT_DOUBLE_EQ(c.follow_lost_distance, kDefaultCar.follow_lost_distance);
 }
 }  // namespace
 }  // namespace solar::linux_car::test

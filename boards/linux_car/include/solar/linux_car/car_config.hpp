@@ -71,6 +71,11 @@ struct CarConfig {
     int watchdog_timeout_s = 2;
     // driving
     double steer_limit_rad = 0.4, max_speed_mps = 3.0;
+    // person following by a tracked box (apps/drive/follow.hpp): off unless [follow] says so;
+    // the box, in camera pixels [x, y, w, h], is where the person stands when the car is armed.
+    bool follow_tracker = false;
+    std::array<float, 4> follow_start_box_px{0, 0, 0, 0};
+    double follow_lost_distance = 0.3;
 };
 
 inline constexpr CarConfig kDefaultCar{};

@@ -65,15 +65,18 @@ struct TrackParams {
     float spread_floor = 0.25f;     // the smallest spread a pixel is weighted by, channels [ours]
     float motion_gain = 1.f;        // the start is the last position + gain × the motion [ours]
     float motion_smoothing = 0.5f;  // the motion: a running mean of the last ones, this rate [ours]
-    int grid_step =
-        6;  // also descend from the best of a grid of starts this far apart (0: no) [ours]
+    // Also descend from the best of a grid of starts this far apart (patch pixels; 0: no) [ours].
+    int grid_step = 6;
+    // Also try the box this much larger and smaller each frame (0: its size stays, as in the
+    // thesis' tracker) [ours].
+    float scale_step = 0;
 
     [[nodiscard]] bool valid() const noexcept {
         return learn_rate > 0 && learn_rate <= 1 && q >= 1 && q <= 64 && sigma_fine > 0 &&
                sigma_fine <= 2 && sigma_coarse > 0 && sigma_coarse <= 2 && coherence_bias >= 0 &&
                std::isfinite(coherence_bias) && spread_floor > 0 && std::isfinite(spread_floor) &&
                motion_gain >= 0 && motion_gain <= 2 && motion_smoothing > 0 &&
-               motion_smoothing <= 1 && grid_step >= 0;
+               motion_smoothing <= 1 && grid_step >= 0 && scale_step >= 0 && scale_step <= 0.5f;
     }
 };
 
@@ -199,14 +202,42 @@ public:
             }
         }
         descend(kFine, bx, by);
-        r.evaluations = evaluations_;
-        r.distance = distance(kFine, bx, by);
-        learn(bx, by);
+        int evaluations = evaluations_;
+        float d = distance(kFine, bx, by);
         const float new_cx = box_.cx() + float(pdx + bx) * sx;
         const float new_cy = box_.cy() + float(pdy + by) * sy;
         const float a = params_.motion_smoothing;
         velocity_x_ = (1 - a) * velocity_x_ + a * (new_cx - box_.cx());
         velocity_y_ = (1 - a) * velocity_y_ + a * (new_cy - box_.cy());
+        if (params_.scale_step > 0) {
+            // The box a step larger and a step smaller, centred where it was found; a size is
+            // taken if it is closer by a margin (a smaller box inside an even region would
+            // always fit a little better), and learnt where it was sampled [ours].
+            const float w0 = box_.w, h0 = box_.h;
+            float best_w = w0, best_h = h0;
+            d *= 1 - kScaleMargin;
+            for (const float f : {1 + params_.scale_step, 1 / (1 + params_.scale_step)}) {
+                const float w = w0 * f, h = h0 * f;
+                if (w < 4 || h < 4 || w > float(frame.width) || h > float(frame.height)) continue;
+                box_.w = w;
+                box_.h = h;
+                prepare(frame, new_cx, new_cy);
+                evaluations += 1;
+                if (const float df = distance(kFine, 0, 0); df < d) {
+                    d = df;
+                    best_w = w;
+                    best_h = h;
+                }
+            }
+            if (best_w == w0) d /= 1 - kScaleMargin;
+            box_.w = best_w;
+            box_.h = best_h;
+            prepare(frame, new_cx, new_cy);
+            bx = by = 0;
+        }
+        r.evaluations = evaluations;
+        r.distance = d;
+        learn(bx, by);
         box_.x = new_cx - box_.w / 2;
         box_.y = new_cy - box_.h / 2;
         r.box = box_;
@@ -441,7 +472,8 @@ private:
         if (s == kFine) mean_coherence_ = coherence / float(W * H);
     }
 
-    static constexpr float kUnit = 1.f / 1.5f;  // a cos² code's channels sum to 3/2
+    static constexpr float kUnit = 1.f / 1.5f;    // a cos² code's channels sum to 3/2
+    static constexpr float kScaleMargin = 0.03f;  // another size must be this much closer
 
     TrackParams params_;
     channels::Encoder<channels::Cos2Basis, channels::LinearLayout<float, N>> encoder_{{0.f, 255.f}};
