@@ -6,16 +6,18 @@
 namespace solar::selftest {
 
 Outcome check_tracker(Context& c) noexcept {
+    if (!c.allocation_count)
+        return outcome(Verdict::kFail, "no allocation counter in this program");
     static track::DfTracker<> tracker;  // 1.2 MB: static storage, as on the car
     static TrackScene<160, 120> small;
     static TrackScene<320, 240> large;
-    const std::size_t before = c.allocation_count ? c.allocation_count() : 0;
+    const std::size_t before = c.allocation_count();
     const TrackTiming s = time_tracker(tracker, small, 60);
     const TrackTiming l = time_tracker(tracker, large, 60);
-    const std::size_t allocations = c.allocation_count ? c.allocation_count() - before : 0;
+    const std::size_t allocations = c.allocation_count() - before;
     const double budget_us = 1e6 / std::max(1, c.cfg.camera_fps);
-    const bool ok = c.allocation_count && allocations == 0 && s.min_iou > 0.5f &&
-                    l.min_iou > 0.5f && s.mean_us <= budget_us && l.mean_us <= budget_us;
+    const bool ok = allocations == 0 && s.min_iou > 0.5f && l.min_iou > 0.5f &&
+                    s.mean_us <= budget_us && l.mean_us <= budget_us;
     return outcome(ok ? Verdict::kPass : Verdict::kFail,
                    "160x120: %.0f us a frame (max %.0f), 320x240: %.0f us (max %.0f); frame "
                    "period %.0f us; overlap at least %.2f; %zu allocations",

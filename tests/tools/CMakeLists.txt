@@ -35,3 +35,10 @@ solar_add_gtest(NAME test_track_cli
   LABELS sim)
 target_compile_definitions(test_track_cli PRIVATE SOLAR_CLI="$<TARGET_FILE:solar>")
 add_dependencies(test_track_cli solar photos)
+
+# VOT's supervised protocol of `solar bench track` with a scripted tracker.
+solar_add_gtest(NAME test_vot
+  SOURCES test_vot.cpp
+  LIBS opencv_core solar::track
+  LABELS unit)
+target_include_directories(test_vot PRIVATE ${PROJECT_SOURCE_DIR}/tools)

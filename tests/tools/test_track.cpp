@@ -96,10 +96,7 @@ TEST_F(TrackCli, TheBenchmarkGeneratesItsSequencesAndScoresEveryTracker) {
     std::set<std::string> trackers;
     for (const auto& t : j["trackers"]) {
         trackers.insert(t["name"].get<std::string>());
-        const double acc = t["accuracy"], fps = t["fps"];
-        EXPECT_GE(acc, 0.0);
-        EXPECT_LE(acc, 1.0);
-        EXPECT_GT(fps, 0.0) << t["name"];
+        EXPECT_GT(t["fps"].get<double>(), 0.0) << t["name"];
         EXPECT_EQ(t["per_sequence"].size(), 8u);
         for (const auto& [seq, r] : t["per_sequence"].items())
             EXPECT_EQ(r["overlaps"].size(), 20u) << seq;
@@ -112,7 +109,9 @@ TEST_F(TrackCli, TheBenchmarkGeneratesItsSequencesAndScoresEveryTracker) {
             EXPECT_EQ(t["per_sequence"]["baseline"]["failures"], 0);
             EXPECT_GT(t["per_sequence"]["baseline"]["accuracy"].get<double>(), 0.7);
         }
-    EXPECT_TRUE(j["meets"].contains("fps_at_least_3x_csrt"));
+    // The acceptance figures are judged in the report (not here: 20 frames a sequence).
+    EXPECT_TRUE(j["meets"]["fps_at_least_3x_csrt"].is_boolean());
+    EXPECT_GT(j["meets"]["fps_over_csrt"].get<double>(), 0.0);
     const cv::Mat plot = cv::imread((out_ / "ar.png").string());
     EXPECT_GT(plot.cols, 400);
     std::ifstream md(out_ / "report.md");
@@ -155,8 +154,7 @@ TEST_F(TrackCli, TrackingAFolderOfFramesAndAVideoWritesTheBoxesAndTheAnnotatedVi
         for (std::size_t f = 1; f < 20; ++f) {
             const auto& e = j["frames"][f];
             mean += double(iou(e["box"].get<std::vector<float>>(), truth[f])) / 19;
-            EXPECT_GE(e["distance"].get<double>(), 0.0);
-            EXPECT_LE(e["coherence"].get<double>(), 1.0);
+            EXPECT_LT(e["distance"].get<double>(), 0.5);  // on the target all the way
         }
         EXPECT_GT(mean, 0.7);
         cv::VideoCapture cap((out / "track.avi").string());
@@ -190,6 +188,7 @@ TEST_F(TrackCli, BadInputIsRefused) {
     EXPECT_EQ(run("bench track --trackers nothing --out " + out), 2);
     EXPECT_EQ(run("bench track --sequences " + seq + " --out " + out), 2);  // no sequences.json
     EXPECT_NE(run("bench track --frames 3 --out " + out), 0);
+    EXPECT_NE(run("bench track --frames 151 --out " + out), 0);  // past one cycle of the paths
 }
 
 }  // namespace

@@ -29,6 +29,7 @@
 #include "plot/plot.hpp"
 #include "progress.hpp"
 #include "track_sequences.hpp"
+#include "vot.hpp"
 
 namespace solar::cli {
 namespace {
@@ -43,15 +44,6 @@ track::Box to_box(const cv::Rect2f& r) {
 cv::Rect2f to_rect(const track::Box& b) {
     return {b.x, b.y, b.w, b.h};
 }
-
-// One tracker under test: ours with its parameters, or one of OpenCV's.
-class AnyTracker {
-public:
-    virtual ~AnyTracker() = default;
-    // `bgr` for OpenCV's trackers, `rgb` for ours (as a camera delivers it); both the same frame.
-    virtual bool init(const cv::Mat& bgr, const cv::Mat& rgb, const cv::Rect2f& box) = 0;
-    virtual cv::Rect2f update(const cv::Mat& bgr, const cv::Mat& rgb) = 0;
-};
 
 features::ImageView view_of(const cv::Mat& rgb) {
     return {rgb.data, rgb.cols, rgb.rows, static_cast<int>(rgb.step[0]), rgb.channels()};
@@ -89,12 +81,25 @@ public:
         else
             t_ = cv::TrackerMIL::create();
         box_ = box;
-        t_->init(bgr, cv::Rect(box));
+        try {
+            t_->init(bgr, cv::Rect(box));
+        } catch (const cv::Exception&) {
+            t_.reset();  // cannot start here: no box until the next initialisation
+            box_ = {};
+            return false;
+        }
         return true;
     }
+    // A tracker that says it lost the target keeps its last box (VOT would score it 0 at once;
+    // this is the kinder reading, for OpenCV's).
     cv::Rect2f update(const cv::Mat& bgr, const cv::Mat&) override {
-        cv::Rect r;
-        if (t_->update(bgr, r)) box_ = r;  // a tracker that says it lost the target keeps its box
+        if (!t_) return {};
+        try {
+            cv::Rect r;
+            if (t_->update(bgr, r)) box_ = r;
+        } catch (const cv::Exception&) {
+            box_ = {};
+        }
         return box_;
     }
 
@@ -130,62 +135,6 @@ std::vector<Entry> all_trackers() {
 std::unique_ptr<AnyTracker> make_tracker(const Entry& e) {
     if (e.ours) return std::make_unique<DfAny>(e.params);
     return std::make_unique<OpenCvAny>(e.name);
-}
-
-float overlap(const cv::Rect2f& a, const cv::Rect2f& b) {
-    return track::iou(to_box(a), to_box(b));
-}
-
-// ---- VOT's supervised run of one tracker on one sequence --------------------------------------
-
-constexpr int kReinitAfter = 5;  // frames skipped after a failure [VOT]
-constexpr int kBurnIn = 10;      // frames after a re-initialisation left out of the accuracy [VOT]
-
-struct Run {
-    double accuracy = 0;  // mean overlap over the frames counted
-    int counted = 0;      // frames in the accuracy
-    int failures = 0;
-    int updates = 0;              // frames tracked
-    double seconds = 0;           // in update() alone
-    std::vector<float> overlaps;  // per frame, -1 where not tracking
-};
-
-Run run_supervised(AnyTracker& t, const Sequence& s, const std::vector<cv::Mat>& rgb) {
-    Run r;
-    r.overlaps.assign(s.frames.size(), -1.f);
-    const int n = static_cast<int>(s.frames.size());
-    int start = 0, since = 0;
-    bool reinit = false;
-    double sum = 0;
-    while (start < n) {
-        const auto uf = static_cast<std::size_t>(start);
-        t.init(s.frames[uf], rgb[uf], s.truth[uf]);
-        since = 0;
-        int f = start + 1;
-        for (; f < n; ++f) {
-            const auto u = static_cast<std::size_t>(f);
-            const auto t0 = Clock::now();
-            const cv::Rect2f box = t.update(s.frames[u], rgb[u]);
-            r.seconds += std::chrono::duration<double>(Clock::now() - t0).count();
-            ++r.updates;
-            ++since;
-            const float o = overlap(box, s.truth[u]);
-            r.overlaps[u] = o;
-            if (!(o > 0)) {
-                ++r.failures;
-                break;
-            }
-            if (!reinit || since > kBurnIn) {
-                sum += double(o);
-                ++r.counted;
-            }
-        }
-        if (f >= n) break;
-        start = f + kReinitAfter;
-        reinit = true;
-    }
-    r.accuracy = r.counted ? sum / r.counted : 0;
-    return r;
 }
 
 // ---- solar bench track ------------------------------------------------------------------------
@@ -248,7 +197,7 @@ int run_bench(const BenchOptions& o) {
     }
 
     // results[tracker][sequence]
-    std::vector<std::vector<Run>> results(entries.size());
+    std::vector<std::vector<SupervisedRun>> results(entries.size());
     std::size_t total = 0;
     for (const auto& i : infos) total += static_cast<std::size_t>(i.frames) * entries.size();
     Progress bar("tracking", total, o.progress);
@@ -276,10 +225,10 @@ int run_bench(const BenchOptions& o) {
         double seconds = 0;
         int updates = 0;
         for (std::size_t q = 0; q < infos.size(); ++q) {
-            const Run& r = results[k][q];
+            const SupervisedRun& r = results[k][q];
             a.accuracy += r.accuracy / static_cast<double>(infos.size());
             a.failures += r.failures;
-            a.frames += infos[q].frames;
+            a.frames += r.frames;
             seconds += r.seconds;
             updates += r.updates;
         }
@@ -296,10 +245,11 @@ int run_bench(const BenchOptions& o) {
     nlohmann::json j;
     j["machine"] = {{"cpu", cpu_name()}, {"cpus", cpu_count()}, {"threads", 1}};
     j["protocol"] = fmt::format(
-        "VOT supervised: a failure is an overlap of 0; the tracker is re-initialised from the "
-        "ground truth {} frames later; accuracy is the mean overlap per sequence without the {} "
-        "frames after a re-initialisation, then the mean over sequences; robustness is failures "
-        "per 100 frames; frames per second over update() calls alone",
+        "VOT supervised: every tracker starts on the true box rounded to whole pixels; a failure "
+        "is an overlap of 0, and the tracker is started again on the true box {} frames later; "
+        "accuracy is the mean overlap per sequence without the first {} frames from every start "
+        "(the start itself included), then the mean over sequences; robustness is failures per "
+        "100 frames; frames per second over update() calls alone",
         kReinitAfter, kBurnIn);
     j["sequences"] = nlohmann::json::array();
     for (const auto& i : infos)
@@ -320,7 +270,7 @@ int run_bench(const BenchOptions& o) {
                            {"channels", Df::kChannels},
                            {"radius", Df::kRadius}};
         for (std::size_t q = 0; q < infos.size(); ++q) {
-            const Run& r = results[k][q];
+            const SupervisedRun& r = results[k][q];
             t["per_sequence"][infos[q].name] = {
                 {"accuracy", r.accuracy},
                 {"failures", r.failures},
@@ -463,8 +413,9 @@ int run_track(const TrackOptions& o) {
         return 2;
     }
     const fs::path video_path = out / "track.avi";
-    cv::VideoWriter writer(video_path.string(), cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 30,
-                           bgr.size());
+    const double source_fps = o.video.empty() ? 0 : cap.get(cv::CAP_PROP_FPS);
+    cv::VideoWriter writer(video_path.string(), cv::VideoWriter::fourcc('M', 'J', 'P', 'G'),
+                           source_fps > 0 ? source_fps : 30, bgr.size());
     if (!writer.isOpened()) {
         std::cerr << "solar track: cannot write " << video_path.string() << "\n";
         return 2;
@@ -506,8 +457,8 @@ int run_track(const TrackOptions& o) {
     j["frames"] = std::move(frames);
     j["fps"] = seconds > 0 ? (f - 1) / seconds : 0.0;
     std::ofstream(out / "track.json") << j.dump(1) << "\n";
-    fmt::print("{} frames tracked at {:.0f} fps; {} and {}\n", f, j["fps"].get<double>(),
-               (out / "track.json").string(), video_path.string());
+    fmt::print("{} frames tracked after the first at {:.0f} fps; {} and {}\n", f - 1,
+               j["fps"].get<double>(), (out / "track.json").string(), video_path.string());
     return 0;
 }
 
@@ -558,7 +509,7 @@ void add_track_bench_command(CLI::App& bench) {
         ->check(CLI::ExistingDirectory);
     c->add_option("--frames", o->frames, "Frames per generated sequence")
         ->capture_default_str()
-        ->check(CLI::Range(10, 100000));
+        ->check(CLI::Range(10, 150));  // one cycle of the paths and changes
     c->add_option("--seed", o->seed, "Seed of the generated sequences' noise and shaking")
         ->capture_default_str();
     c->add_option("--trackers", o->trackers,

@@ -33,7 +33,7 @@ double phase_of(int f) {
 
 std::vector<SequenceInfo> specs(int frames) {
     return {
-        {"baseline", "a cat's face over a street scene, moving smoothly (up to 4 px a frame)",
+        {"baseline", "a cat's face over a motorcycle scene, moving smoothly (up to 6 px a frame)",
          frames},
         {"illumination",
          "a mission patch over a coffee table while the light changes (x 0.45 .. 1.3) and a "
@@ -44,10 +44,13 @@ std::vector<SequenceInfo> specs(int frames) {
          "covering up to 56 % of it",
          frames},
         {"distractor", "an old coin crossing another coin like it (passing beneath it)", frames},
-        {"shake", "a face over a street scene, the camera shaking by up to 12 px a frame", frames},
+        {"shake",
+         "a face over a motorcycle scene, the camera shaking (up to 12 px off its place, so "
+         "jumps of up to 24 px from one frame to the next)",
+         frames},
         {"appearance", "a cat's face turning slowly into a person's face and rotating by up to 15°",
          frames},
-        {"fast", "a mission patch over a street scene at up to 15 px a frame", frames},
+        {"fast", "a mission patch over a motorcycle scene at up to 15 px a frame", frames},
         {"low_contrast",
          "a cat's face over a grey photograph at a quarter of the contrast, noisier", frames},
     };

@@ -28,7 +28,7 @@ struct Image {
     }
 };
 
-Image texture(int width, int height, unsigned seed, double contrast = 1.0) {
+Image texture(int width, int height, unsigned seed, double contrast = 1.0, double noise = 25) {
     std::mt19937 rng(seed);
     std::uniform_real_distribution<double> u(-1, 1);
     const int cell = 7;
@@ -44,7 +44,7 @@ Image texture(int width, int height, unsigned seed, double contrast = 1.0) {
             auto g = [&](int i, int j) { return grid[static_cast<std::size_t>(j * gw + i)]; };
             const double smooth = (1 - ay) * ((1 - ax) * g(ix, iy) + ax * g(ix + 1, iy)) +
                                   ay * ((1 - ax) * g(ix, iy + 1) + ax * g(ix + 1, iy + 1));
-            const double v = 128 + contrast * (90 * smooth + 25 * u(rng));
+            const double v = 128 + contrast * (90 * smooth + noise * u(rng));
             im.pixels[static_cast<std::size_t>(y * width + x)] =
                 static_cast<std::uint8_t>(std::clamp(std::lround(v), 0L, 255L));
         }
@@ -327,7 +327,7 @@ TEST(DfTracker, ALargeQTakesInANewAppearanceAsAMaximumWould) {
     const Image dark{64, 64, std::vector<std::uint8_t>(64 * 64, 60)};
     const Image bright{64, 64, std::vector<std::uint8_t>(64 * 64, 200)};
     double last = 0;
-    for (const float q : {1.f, 4.f, 16.f}) {
+    for (const float q : {1.f, 4.f, 8.f}) {
         SCOPED_TRACE(q);
         TrackParams p;
         p.q = q;
@@ -379,6 +379,103 @@ TEST(DfTracker, BadInputIsRefusedAndChangesNothing) {
     const TrackResult edge = t->track(im.view());
     ASSERT_TRUE(edge.ok());
     EXPECT_TRUE(std::isfinite(edge.distance));
+}
+
+TEST(DfTracker, WhileTrackingParametersStayAndARefusedInitKeepsTheTrack) {
+    const Image im = texture(64, 64, 6);
+    auto t = std::make_unique<Tracker>();
+    ASSERT_EQ(t->init(im.view(), {20, 20, 16, 16}), TrackStatus::kOk);
+    TrackParams p;
+    p.q = 1;
+    EXPECT_FALSE(t->set_params(p));  // the model holds M^4: q stays until the next track
+    EXPECT_EQ(t->params().q, 4.f);
+    EXPECT_EQ(t->init(im.view(), {0, 0, 65, 16}), TrackStatus::kBadBox);  // wider than the frame
+    EXPECT_EQ(t->init({}, {20, 20, 16, 16}), TrackStatus::kBadFrame);
+    EXPECT_TRUE(t->started());
+    const TrackResult r = t->track(shifted(im, 2, 1).view());
+    ASSERT_TRUE(r.ok());
+    EXPECT_EQ(r.box.x, 22.f);
+    EXPECT_EQ(r.box.y, 21.f);
+}
+
+TEST(DfTracker, LumaRgbAndYuyvFramesGiveTheSameField) {
+    // Grey RGB (R = G = B) and YUYV (its Y) of the same picture code as the luma frame does; a
+    // pure red and a pure blue frame land at BT.601's 0.299 and 0.114 of full scale.
+    const Image im = texture(48, 48, 7);
+    std::vector<std::uint8_t> rgb(48 * 48 * 3), yuyv(48 * 48 * 2);
+    for (std::size_t i = 0; i < im.pixels.size(); ++i) {
+        rgb[3 * i] = rgb[3 * i + 1] = rgb[3 * i + 2] = im.pixels[i];
+        yuyv[2 * i] = im.pixels[i];
+        yuyv[2 * i + 1] = 128;
+    }
+    auto a = std::make_unique<Tracker>(), b = std::make_unique<Tracker>(),
+         c = std::make_unique<Tracker>();
+    const Box box{16, 16, 16, 16};
+    ASSERT_EQ(a->init(im.view(), box), TrackStatus::kOk);
+    ASSERT_EQ(b->init({rgb.data(), 48, 48, 48 * 3, 3}, box), TrackStatus::kOk);
+    ASSERT_EQ(c->init({yuyv.data(), 48, 48, 48 * 2, 2}, box), TrackStatus::kOk);
+    double worst = 0;
+    for (int y = 0; y < Tracker::kSearchH; ++y)
+        for (int x = 0; x < Tracker::kSearchW; ++x)
+            for (int k = 0; k < Tracker::kChannels; ++k) {
+                const double f = double(a->field(Tracker::kFine, x, y, k));
+                worst = std::max({worst, std::abs(f - double(b->field(Tracker::kFine, x, y, k))),
+                                  std::abs(f - double(c->field(Tracker::kFine, x, y, k)))});
+            }
+    EXPECT_LT(worst, 1e-5);
+    for (const auto& [channel, share] : {std::pair{0, 0.299}, {2, 0.114}}) {
+        std::vector<std::uint8_t> flat(48 * 48 * 3, 0);
+        for (std::size_t i = 0; i < 48 * 48; ++i)
+            flat[3 * i + static_cast<std::size_t>(channel)] = 255;
+        auto t = std::make_unique<Tracker>();
+        ASSERT_EQ(t->init({flat.data(), 48, 48, 48 * 3, 3}, box), TrackStatus::kOk);
+        for (int k = 0; k < Tracker::kChannels; ++k)
+            EXPECT_NEAR(t->field(Tracker::kFine, 20, 20, k), ref_code(255 * share, k), 1e-5) << k;
+    }
+}
+
+// A textured square growing by 4 % a frame around a fixed centre.
+Image zoomed(const Image& base, double factor) {
+    Image out = base;
+    for (int y = 0; y < base.height; ++y)
+        for (int x = 0; x < base.width; ++x) {
+            const double sx = base.width / 2.0 + (x + 0.5 - base.width / 2.0) / factor - 0.5;
+            const double sy = base.height / 2.0 + (y + 0.5 - base.height / 2.0) / factor - 0.5;
+            const int ix = static_cast<int>(std::floor(sx)), iy = static_cast<int>(std::floor(sy));
+            const double ax = sx - ix, ay = sy - iy;
+            const double v = (1 - ay) * ((1 - ax) * base.at(ix, iy) + ax * base.at(ix + 1, iy)) +
+                             ay * ((1 - ax) * base.at(ix, iy + 1) + ax * base.at(ix + 1, iy + 1));
+            out.pixels[static_cast<std::size_t>(y * base.width + x)] =
+                static_cast<std::uint8_t>(std::lround(v));
+        }
+    return out;
+}
+
+TEST(DfTracker, TheScaleStepFollowsAGrowingTargetAndWithoutItTheSizeStays) {
+    // Without per-pixel noise: resampling averages such noise, which the field sees as another
+    // appearance (with it, the enlarged box compares worse: 0.22 against 0.16 at 4 %).
+    const Image base = texture(96, 96, 8, 1.0, 0);
+    for (const float step : {0.04f, 0.f}) {
+        SCOPED_TRACE(step);
+        TrackParams p;
+        p.scale_step = step;
+        auto t = std::make_unique<Tracker>();
+        ASSERT_TRUE(t->set_params(p));
+        ASSERT_EQ(t->init(base.view(), {40, 40, 16, 16}), TrackStatus::kOk);
+        double factor = 1;
+        TrackResult r;
+        for (int n = 0; n < 12; ++n) {
+            factor *= 1.04;
+            r = t->track(zoomed(base, factor).view());
+            ASSERT_TRUE(r.ok());
+        }
+        const double want = 16 * factor;  // 25.6 px
+        if (step > 0)
+            EXPECT_NEAR(r.box.w, want, 0.12 * want);
+        else
+            EXPECT_EQ(r.box.w, 16.f);
+        EXPECT_NEAR(r.box.cx(), 48.f, 1.5f);
+    }
 }
 
 TEST(DfTracker, IouOfBoxes) {

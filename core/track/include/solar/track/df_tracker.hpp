@@ -72,8 +72,8 @@ struct TrackParams {
     float scale_step = 0;
 
     [[nodiscard]] bool valid() const noexcept {
-        return learn_rate > 0 && learn_rate <= 1 && q >= 1 && q <= 64 && sigma_fine > 0 &&
-               sigma_fine <= 2 && sigma_coarse > 0 && sigma_coarse <= 2 && coherence_bias >= 0 &&
+        return learn_rate > 0 && learn_rate <= 1 && q >= 1 && q <= 16 && sigma_fine > 0 &&
+               sigma_fine <= 2 && sigma_coarse > 0 && sigma_coarse <= 2 && coherence_bias > 0 &&
                std::isfinite(coherence_bias) && spread_floor > 0 && std::isfinite(spread_floor) &&
                motion_gain >= 0 && motion_gain <= 2 && motion_smoothing > 0 &&
                motion_smoothing <= 1 && grid_step >= 0 && scale_step >= 0 && scale_step <= 0.5f;
@@ -117,12 +117,16 @@ public:
 
     using Pixel = Eigen::Array<float, kStride, 1>;
 
-    DfTracker() noexcept { (void)set_params(TrackParams{}); }
+    DfTracker() noexcept {
+        (void)set_params(TrackParams{});
+        forget_shifts();
+    }
 
     [[nodiscard]] const TrackParams& params() const noexcept { return params_; }
-    // Takes effect from the next init(); false (and nothing changes) for invalid parameters.
+    // Between tracks only (before init(), or after a refused one): false, and nothing changes,
+    // while tracking (the model's powers are q's, its fields the kernels') or for invalid ones.
     bool set_params(const TrackParams& p) noexcept {
-        if (!p.valid()) return false;
+        if (started_ || !p.valid()) return false;
         params_ = p;
         make_kernel(p.sigma_fine, kernel_[kFine]);
         make_kernel(p.sigma_coarse, kernel_[kCoarse]);
@@ -134,12 +138,14 @@ public:
     [[nodiscard]] std::uint64_t updates() const noexcept { return updates_; }
 
     // Starts tracking the target inside `box` of `frame`: the model is its field there.
+    // A refused init leaves a running track as it was.
     TrackStatus init(const features::ImageView& frame, const Box& box) noexcept {
-        started_ = false;
         if (!frame.valid()) return TrackStatus::kBadFrame;
         if (!box.valid() || box.x + box.w <= 0 || box.y + box.h <= 0 ||
-            box.x >= float(frame.width) || box.y >= float(frame.height))
+            box.x >= float(frame.width) || box.y >= float(frame.height) ||
+            box.w > float(frame.width) || box.h > float(frame.height))
             return TrackStatus::kBadBox;
+        started_ = false;
         box_ = box;
         velocity_x_ = velocity_y_ = 0;
         prepare(frame, box.cx(), box.cy());
@@ -207,8 +213,11 @@ public:
         const float new_cx = box_.cx() + float(pdx + bx) * sx;
         const float new_cy = box_.cy() + float(pdy + by) * sy;
         const float a = params_.motion_smoothing;
-        velocity_x_ = (1 - a) * velocity_x_ + a * (new_cx - box_.cx());
-        velocity_y_ = (1 - a) * velocity_y_ + a * (new_cy - box_.cy());
+        // A lost target must not fling the search away: at most twice the radius a frame.
+        velocity_x_ =
+            std::clamp((1 - a) * velocity_x_ + a * (new_cx - box_.cx()), -2 * R * sx, 2 * R * sx);
+        velocity_y_ =
+            std::clamp((1 - a) * velocity_y_ + a * (new_cy - box_.cy()), -2 * R * sy, 2 * R * sy);
         if (params_.scale_step > 0) {
             // The box a step larger and a step smaller, centred where it was found; a size is
             // taken if it is closer by a margin (a smaller box inside an even region would
@@ -253,8 +262,10 @@ public:
     // or track() for tracking; this alone changes no model.
     void prepare(const features::ImageView& frame, float cx, float cy) noexcept {
         const float sx = box_.w / W, sy = box_.h / H;
-        const int taps_x = std::max(1, static_cast<int>(std::ceil(sx - 0.25f)));
-        const int taps_y = std::max(1, static_cast<int>(std::ceil(sy - 0.25f)));
+        // At most kMaxTaps a side: a box many times the patch is sampled sparser (the smoothing
+        // still averages), so a frame's cost stays bounded.
+        const int taps_x = std::clamp(static_cast<int>(std::ceil(sx - 0.25f)), 1, kMaxTaps);
+        const int taps_y = std::clamp(static_cast<int>(std::ceil(sy - 0.25f)), 1, kMaxTaps);
         const float x0 = cx - float(kRawW) / 2 * sx, y0 = cy - float(kRawH) / 2 * sy;
         for (int v = 0; v < kRawH; ++v)
             for (int u = 0; u < kRawW; ++u) {
@@ -420,6 +431,7 @@ private:
                 for (int x = 0; x < W; ++x) {
                     Pixel& mq = model_q_[s][idx(x, y)];
                     mq = (1 - a) * mq + a * power(field_px(s, x + R + dx, y + R + dy));
+                    mq = (mq < kTiny).select(Pixel::Zero(), mq);
                     const Pixel m = root(mq);
                     const float sum = m.sum();
                     model_[s][idx(x, y)] = sum > 0 ? Pixel(m / sum) : Pixel::Zero();
@@ -474,6 +486,8 @@ private:
 
     static constexpr float kUnit = 1.f / 1.5f;    // a cos² code's channels sum to 3/2
     static constexpr float kScaleMargin = 0.03f;  // another size must be this much closer
+    static constexpr int kMaxTaps = 4;            // bilinear samples a patch pixel, a side
+    static constexpr float kTiny = std::numeric_limits<float>::min();  // below: 0, no subnormals
 
     TrackParams params_;
     channels::Encoder<channels::Cos2Basis, channels::LinearLayout<float, N>> encoder_{{0.f, 255.f}};
