@@ -92,6 +92,7 @@ struct StepRecord {
     float out_steer = 0, out_throttle = 0;      // what went to the servos, normalised
     bool predicted = false;                     // the learner had a mode to offer
     bool follow_trusted = false;  // person following: the tracked box is where the person is
+    bool follow_lost = false;     // ... the tracker has lost the person since it started
     bool followed = false;        // ... and the box's learner had a steering to offer
     float follow_steer = 0, follow_throttle = 0;
     float pred_steer = 0;        // the learner's steering (chosen mode, refined)
@@ -167,6 +168,8 @@ public:
             r.refused = e;
         else if (mode_ch < 2 || mode_ch >= hal::kRcChannels)
             r.refused = "the RC mode switch must be on channel index 2-7 (0 and 1 are the sticks)";
+        if (s_.follow.enabled && !follower_ && r.refused.empty())
+            r.refused = "person following by a tracked box is enabled but no Follower is in use";
         if (d_.can.set_filters({}) != hal::Status::kOk && r.refused.empty())
             r.refused = "the CAN bus refused to pass every frame to the receiver";
         if (d_.can.set_tx_whitelist(kTxIds) != hal::Status::kOk && r.refused.empty())
@@ -297,8 +300,9 @@ public:
         if (a.lesson && features_ok) learn(in, r);
         if (a.lesson && r.follow_trusted) follower_->learn(in.stick_steer, in.stick_throttle);
         // Feedback judges what the car did: only while it drove itself.
+        // (Not while the box steered: the road learner did not choose that action.)
         if (in.command && in.command->feedback != can::Feedback::kNone && a.learner_steers &&
-            features_ok && r.predicted) {
+            features_ok && r.predicted && !r.followed) {
             const auto act = steer_code(r.out_steer);
             if (b_.steer.reinforce(b_.features.input, act,
                                    in.command->feedback == can::Feedback::kGood) ==
@@ -307,7 +311,7 @@ public:
             dirty_ = true;
         }
         if (s_.self_reinforce_rate > 0 && a.learner_steers && !a.lesson && features_ok &&
-            r.predicted && !r.needs_supervision)
+            r.predicted && !r.needs_supervision && !r.followed)
             self_reinforce(r);
 
         // Persistence: periodically while armed, and when the car is disarmed. The write is
@@ -478,9 +482,11 @@ private:
         r.predicted = true;
     }
 
-    // Person following: the tracker starts on the first frame while armed (the person stands in
-    // the start box), then follows the box in every frame until it loses the person; disarmed,
-    // it stops, and starts again when the car is armed anew.
+    // Person following: the tracker starts on the first frame of teaching after the car is armed
+    // (the person, with the sticks, stands in the start box; never straight into auto), then
+    // follows the box in every frame until it loses the person; disarmed, it stops, and starts
+    // again when the car is armed and taught anew. The box steers only once it has been taught
+    // since that start (Follower::kLessonsBeforeSteering).
     void follow(StepRecord& r) noexcept {
         if (!follower_ || !s_.follow.enabled) return;
         if (!modes_.armed()) {
@@ -490,11 +496,12 @@ private:
         if (!frame_) return;
         const features::ImageView v = view(*frame_);
         if (!follower_->started()) {
-            if (!follower_->start(v, s_.follow)) return;
+            if (r.mode != Mode::kTeach || !follower_->start(v, s_.follow)) return;
         } else {
             (void)follower_->observe(v, s_.follow);
         }
         r.follow_trusted = follower_->trusted();
+        r.follow_lost = follower_->lost();
         r.followed = follower_->predict(r.follow_steer, r.follow_throttle);
     }
 

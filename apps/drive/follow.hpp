@@ -2,11 +2,16 @@
 // the person's box in every frame, its size too; where the box is (its centre's column) and how
 // tall it is (the person's distance) are channel-coded jointly and associated with the person's
 // sticks by qHebb, as the road follower associates its image features. The car steers by it
-// while the box is trusted.
+// while the box is trusted and has been taught since the tracker started. What it learned lives
+// as long as the program (it is not saved with the model: a reboot starts it untaught).
 #pragma once
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <solar/learn/learn.hpp>
 #include <solar/track/df_tracker.hpp>
+#include <string_view>
 
 #include "drive/config.hpp"
 
@@ -25,8 +30,7 @@ struct FollowSettings {
 
     [[nodiscard]] constexpr std::string_view error() const noexcept {
         if (!enabled) return {};
-        if (!(start_box.w >= 4 && start_box.h >= 4) || !std::isfinite(start_box.x) ||
-            !std::isfinite(start_box.y))
+        if (!start_box.valid() || !(start_box.w >= 4 && start_box.h >= 4))
             return "the follow start box needs a finite corner and a size of at least 4 x 4";
         if (!(lost_distance > 0 && lost_distance <= 2))
             return "the follow lost distance must be in (0, 2]";
@@ -39,6 +43,9 @@ public:
     static constexpr int kColumnChannels = 15, kSizeChannels = 9;
     static constexpr int kInputs = kColumnChannels * kSizeChannels;
     static constexpr float kScaleStep = 0.04f;  // the tracker tries ±4 % each frame
+    // Lessons since the tracker started before the box steers: a box started on whatever stands
+    // there now is not driven by what the person did with another one (about 1 s of teaching).
+    static constexpr std::uint64_t kLessonsBeforeSteering = 30;
     using Tracker = track::DfTracker<>;
     using SteerLearner = learn::QHebb<kInputs, config::kSteerChannels, float>;
     using ThrottleLearner = learn::QHebb<kInputs, config::kThrottleChannels, float>;
@@ -60,7 +67,7 @@ public:
         (void)steer_.reset(p);
         (void)throttle_.reset(p);
         started_ = trusted_ = lost_ = false;
-        lessons_ = 0;
+        lessons_ = lessons_since_start_ = 0;
     }
 
     [[nodiscard]] bool started() const noexcept { return started_; }
@@ -80,6 +87,7 @@ public:
         lost_ = false;
         last_ = {};
         last_.box = s.start_box;
+        lessons_since_start_ = 0;
         if (started_) code(frame, s.start_box);
         return started_;
     }
@@ -109,11 +117,13 @@ public:
         (void)steer_.update(input_, us);
         (void)throttle_.update(input_, ut);
         ++lessons_;
+        ++lessons_since_start_;
     }
 
-    // What the person did with the box there: false when it is not trusted or not taught.
+    // What the person did with the box there: false when it is not trusted, or not taught since
+    // the tracker started, or nothing was taught for a box there.
     bool predict(float& steer, float& throttle) const noexcept {
-        if (!trusted_) return false;
+        if (!trusted_ || lessons_since_start_ < kLessonsBeforeSteering) return false;
         channels::Dense<float, config::kSteerChannels> u;
         channels::Dense<float, config::kThrottleChannels> ut;
         if (!steer_.predict(input_, u) || !throttle_.predict(input_, ut)) return false;
@@ -146,7 +156,7 @@ private:
     channels::Encoder<channels::Cos2Basis, channels::LinearLayout<float, config::kThrottleChannels>>
         throttle_enc_{{config::kThrottleLo, config::kThrottleHi}};
     track::TrackResult last_;
-    std::uint64_t lessons_ = 0;
+    std::uint64_t lessons_ = 0, lessons_since_start_ = 0;
     bool started_ = false, trusted_ = false, lost_ = false;
 };
 

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <cstdlib>
 #include <filesystem>
@@ -55,7 +56,9 @@ float iou(const std::vector<float>& a, const std::vector<float>& b) {
 class TrackCli : public ::testing::Test {
 protected:
     static void SetUpTestSuite() {
-        out_ = fs::temp_directory_path() / "solar_track_tiny";
+        // One folder per process: ctest runs each test of this suite in a process of its own,
+        // two at once.
+        out_ = fs::temp_directory_path() / ("solar_track_tiny_" + std::to_string(::getpid()));
         fs::remove_all(out_);
         status_ = run("bench track --tiny --no-progress --out " + out_.string());
     }
@@ -120,7 +123,7 @@ TEST_F(TrackCli, TheBenchmarkGeneratesItsSequencesAndScoresEveryTracker) {
     EXPECT_NE(text.find("| shake |"), std::string::npos);
 
     // A second run on the same sequences, only two trackers.
-    const fs::path again = fs::temp_directory_path() / "solar_track_again";
+    const fs::path again = out_ / "again";
     ASSERT_EQ(run("bench track --no-progress --trackers df kcf --sequences " +
                   (out_ / "sequences").string() + " --out " + again.string()),
               0);

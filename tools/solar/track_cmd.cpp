@@ -51,23 +51,29 @@ features::ImageView view_of(const cv::Mat& rgb) {
 
 class DfAny final : public AnyTracker {
 public:
-    explicit DfAny(const track::TrackParams& p) : t_(std::make_unique<Df>()) {
-        ok_ = t_->set_params(p);
+    explicit DfAny(const track::TrackParams& p) : t_(std::make_unique<Df>()), params_(p) {
+        ok_ = p.valid();
     }
     [[nodiscard]] bool params_ok() const { return ok_; }
     bool init(const cv::Mat&, const cv::Mat& rgb, const cv::Rect2f& box) override {
-        return t_->init(view_of(rgb), to_box(box)) == track::TrackStatus::kOk;
+        // A fresh tracker each start (parameters are fixed once one has tracked).
+        t_ = std::make_unique<Df>();
+        running_ = t_->set_params(params_) &&
+                   t_->init(view_of(rgb), to_box(box)) == track::TrackStatus::kOk;
+        return running_;
     }
     cv::Rect2f update(const cv::Mat&, const cv::Mat& rgb) override {
+        if (!running_) return {};  // could not start here: no box until the next start
         last_ = t_->track(view_of(rgb));
         return to_rect(last_.box);
     }
     [[nodiscard]] const track::TrackResult& last() const { return last_; }
 
 private:
-    std::unique_ptr<Df> t_;  // 1.2 MB: allocated once, as the car keeps it in static storage
+    std::unique_ptr<Df> t_;  // 1.2 MB (the car keeps one in static storage)
+    track::TrackParams params_;
     track::TrackResult last_;
-    bool ok_ = false;
+    bool ok_ = false, running_ = false;
 };
 
 class OpenCvAny final : public AnyTracker {

@@ -41,7 +41,7 @@ std::vector<SequenceInfo> specs(int frames) {
          frames},
         {"occlusion",
          "a cat's face over a rocket scene; a strip of gravel passes in front of it, "
-         "covering up to 56 % of it",
+         "covering up to 54 % of it",
          frames},
         {"distractor", "an old coin crossing another coin like it (passing beneath it)", frames},
         {"shake",

@@ -129,9 +129,10 @@ json to_json(const dh::SessionResult& r, const Thresholds& t, const std::string&
         j["fork_correct"] = r.fork_correct;
     }
     if (r.follows) j["follow_in_band_pct"] = r.follow_in_band_pct;
-    if (r.follows && r.follow_box_iou_mean > 0) {
+    if (r.follows && r.follow_start_box.w > 0) {  // followed by the tracked box
         j["follow_box_steered_pct"] = r.follow_box_steered_pct;
         j["follow_box_iou_mean"] = r.follow_box_iou_mean;
+        j["follow_lost_s"] = r.follow_lost_s;
     }
     if (r.obstacle_passages > 0) {
         j["obstacle_passages"] = r.obstacle_passages;
@@ -241,8 +242,9 @@ int main(int argc, char** argv) {
         ->capture_default_str()
         ->check(CLI::Range(0.0, 0.5));
     app.add_flag("--follow-tracker", so.follow_tracker,
-                 "Person following steers by the person's tracked box (core/track) where it is "
-                 "trusted, started on the box where the person stands at the start");
+                 "Person following (person scenarios; others ignore it) steers by the person's "
+                 "tracked box (core/track) where it is trusted, started on the box where the "
+                 "person stands when teaching begins");
     app.add_flag("--json", json_out, "Print report.json on stdout instead of the summary");
     const CLI::Option* scenario_opt = app.get_option("--scenario");
     CLI11_PARSE(app, argc, argv);

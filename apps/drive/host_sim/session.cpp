@@ -39,12 +39,11 @@ std::optional<track::Box> person_box(const hs::Simulation& sim) {
     const double c = std::cos(cam.heading_rad), sn = std::sin(cam.heading_rad);
     const double fwd = c * dx + sn * dy, left = -sn * dx + c * dy;
     const double r = sim.scenario().person->radius_m;
-    double ub = 0, vb = 0, ut = 0, vt = 0, ul = 0, vl = 0;
+    double ub = 0, vb = 0, ut = 0, vt = 0;
     const hs::Renderer& cam_r = sim.renderer();
-    if (!cam_r.project(fwd, left, 0, ub, vb) || !cam_r.project(fwd, left, 0.9, ut, vt) ||
-        !cam_r.project(fwd, left + r, 0, ul, vl))
+    if (!cam_r.project(fwd, left, 0, ub, vb) || !cam_r.project(fwd, left, 0.9, ut, vt))
         return std::nullopt;
-    const double half_w = std::abs(ub - ul);
+    const double half_w = cam_r.focal_px() * r / fwd;  // as the renderer draws an upright
     const double top = std::max(0.0, vt), bottom = std::min(double(cam_r.height()), vb);
     if (!(bottom - top >= 4) || !(half_w >= 2)) return std::nullopt;
     return track::Box{static_cast<float>(ub - half_w), static_cast<float>(top),
@@ -187,7 +186,9 @@ SessionResult run_session(const SessionOptions& o, Brain& brain, const StepHook&
         }
         const StepRecord r = loop->step();
         ++step;
-        if (settings.follow.enabled && r.have_frame && loop->follower()->started()) {
+        if (r.follow_lost && res.follow_lost_s < 0) res.follow_lost_s = sim.now_s();
+        if (settings.follow.enabled && r.have_frame && loop->follower()->started() &&
+            !r.follow_lost) {
             // The tracked box against where the person's legs and body are (the frame's view).
             if (const auto truth = person_box(sim)) {
                 box_iou += double(track::iou(loop->follower()->last().box, *truth));

@@ -78,6 +78,7 @@ struct SessionResult {
     double follow_box_steered_pct = 0;
     double follow_box_iou_mean = 0;
     track::Box follow_start_box;
+    double follow_lost_s = -1;      // when the tracker lost the person (-1: it did not)
     int obstacle_passages = 0;      // obstacles the car came within 1 m of and left behind
     int obstacle_own_passages = 0;  // ... with nobody but the car driving while it was near
     // Share of the steps the car drove itself (auto modes, not the person's take-overs) with the

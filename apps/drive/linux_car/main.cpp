@@ -137,6 +137,7 @@ int main(int argc, char** argv) {
     drive::Mode mode = drive::Mode::kDisarmed;
     drive::FailsafeCause cause = drive::FailsafeCause::kNone;
     drive::can::RoutePrior route = drive::can::RoutePrior::kNone;
+    bool follow_lost = false, follow_trusted = false;
     std::uint32_t camera_reopens = dev.camera.reopens();
     solar::hal::BusState bus_state = dev.can.state();
     solar::hal::StampNs last_frame_ns = dev.clock.now_ns();
@@ -153,6 +154,17 @@ int main(int argc, char** argv) {
             std::fflush(stdout);
             mode = r.mode;
             cause = r.cause;
+        }
+        if (r.follow_lost != follow_lost || r.follow_trusted != follow_trusted) {
+            if (r.follow_lost && !follow_lost)
+                std::printf(
+                    "solar-drive: %.3f s follow: the person is lost (tracker distance %.2f)\n", t_s,
+                    static_cast<double>(g_follower.last().distance));
+            else if (r.follow_trusted && !follow_trusted && !r.follow_lost)
+                std::printf("solar-drive: %.3f s follow: tracking the person\n", t_s);
+            std::fflush(stdout);
+            follow_lost = r.follow_lost;
+            follow_trusted = r.follow_trusted;
         }
         if (r.route != route) {
             std::printf("solar-drive: %.3f s route prior %d\n", t_s, static_cast<int>(r.route));

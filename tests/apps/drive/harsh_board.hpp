@@ -217,7 +217,8 @@ struct HarshCar {
     explicit HarshCar(const std::string& scenario, Faults f = {}, double hand_over_s = 1e9,
                       const std::string& storage = temp_dir("harsh"), double fps = 30,
                       const std::function<void(Settings&)>& tweak = {},
-                      const std::function<void(HarshBoard::Devices&)>& before_boot = {})
+                      const std::function<void(HarshBoard::Devices&)>& before_boot = {},
+                      Follower* follower = nullptr)
         : faults(f) {
         std::string error;
         auto sc =
@@ -231,6 +232,7 @@ struct HarshCar {
         if (tweak) tweak(settings);
         brain().reset();
         loop = std::make_unique<DriveLoop<HarshBoard>>(*dev, brain(), settings);
+        if (follower) loop->use_follower(*follower);
         if (before_boot) before_boot(*dev);
         boot = loop->boot();
     }

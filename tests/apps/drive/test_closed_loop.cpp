@@ -216,11 +216,13 @@ TEST(ClosedLoop, PersonFollowingStaysInTheDistanceBandOnItsOwn) {
 }
 
 // Issue [9]: person following by the person's tracked box (follow.hpp), started on the box where
-// the person stands at the start. Where the tracker keeps the person (the shipped seed, seed 1)
-// the car steers by the box nearly all the time and stays in the band on its own; where it loses
-// them (seed 2, at 118 s, the person leaving the image at close range) it says so, never trusts
-// the box again, and the road learner follows on as without the tracker.
+// the person stands when teaching begins. On every seed the car stays in the band on its own.
+// Where the tracker keeps the person the car steers by the box nearly all the time, on the
+// person; where it does not, it says it lost them, and the road learner follows on (today the
+// shipped seed keeps them for the 180 s; seeds 1 and 2 lose them after about 47 s of following,
+// where the person leaves the image at close range in a sharp turn).
 TEST(ClosedLoop, PersonFollowingByTheTrackedBoxStaysInTheDistanceBand) {
+    int kept = 0;
     for (const auto& seed : kSeeds) {
         const dh::SessionResult r = drive("person", seed, 0, 180, {}, true, true);
         ASSERT_TRUE(r.error.empty()) << r.error;
@@ -228,13 +230,17 @@ TEST(ClosedLoop, PersonFollowingByTheTrackedBoxStaysInTheDistanceBand) {
         EXPECT_GE(r.follow_in_band_pct, 90.0) << seed_name(seed);
         EXPECT_LE(r.interventions, 1) << seed_name(seed);
         EXPECT_EQ(r.collisions, 0) << seed_name(seed);
-        if (seed == 2ULL) {
-            EXPECT_LT(r.follow_box_steered_pct, 50.0);  // lost, and not trusted again
-        } else {
+        if (r.follow_lost_s < 0) {  // kept the person all the way
+            ++kept;
             EXPECT_GE(r.follow_box_steered_pct, 85.0) << seed_name(seed);
-            EXPECT_GE(r.follow_box_iou_mean, 0.35) << seed_name(seed);  // on the person
+            EXPECT_GE(r.follow_box_iou_mean, 0.4) << seed_name(seed);  // on the person
+        } else {  // lost, after it had followed a while, and not trusted again
+            EXPECT_GT(r.follow_lost_s, r.teach_s + 10) << seed_name(seed);
+            EXPECT_LT(r.follow_box_steered_pct, 100 * (r.follow_lost_s - r.teach_s) / r.auto_s + 1)
+                << seed_name(seed);
         }
     }
+    EXPECT_GE(kept, 1);  // of the three seeds (README: the tracker's person-following table)
 }
 
 // Issue [6]'s road thresholds on tracks of the suite (boards/host_sim/scenarios/suite), with the

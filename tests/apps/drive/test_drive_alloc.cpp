@@ -21,12 +21,14 @@ Follower g_follower;  // 1.2 MB of tracker: static storage, as on the car
 
 void no_allocation_over_ten_thousand_steps(const std::string& scenario, bool follow = false) {
     // Handed over early (20 s of teaching), so the safety driver overrides now and then.
-    HarshCar car(scenario, {}, 20, temp_dir("harsh"), 30, [&](Settings& s) {
-        if (!follow) return;
-        s.follow.enabled = true;
-        s.follow.start_box = {72, 6, 16, 31};  // where person.json's person stands at the start
-    });
-    if (follow) car.loop->use_follower(g_follower);
+    HarshCar car(
+        scenario, {}, 20, temp_dir("harsh"), 30,
+        [&](Settings& s) {
+            if (!follow) return;
+            s.follow.enabled = true;
+            s.follow.start_box = {72, 6, 16, 31};  // where person.json's person stands at first
+        },
+        {}, follow ? &g_follower : nullptr);
     const std::string dir = temp_dir("alloc");
     log::Writer rec;
     const auto& cam = car.dev->sim.scenario().camera;
@@ -38,6 +40,7 @@ void no_allocation_over_ten_thousand_steps(const std::string& scenario, bool fol
     const std::uint64_t saves_before = car.loop->counters().saves;
     std::size_t allocations = 0;
     bool seen_auto = false, seen_override = false, seen_failsafe = false, rearmed = false;
+    int box_steered = 0;
     std::uint8_t counter = 0;
     constexpr can::RoutePrior kRoutes[] = {can::RoutePrior::kLeft, can::RoutePrior::kNone,
                                            can::RoutePrior::kRight, can::RoutePrior::kStraight};
@@ -70,6 +73,7 @@ void no_allocation_over_ten_thousand_steps(const std::string& scenario, bool fol
         seen_override |= r.mode == Mode::kOverride;
         seen_failsafe |= r.mode == Mode::kFailsafe;
         rearmed |= seen_failsafe && r.mode == Mode::kAutoFull;
+        box_steered += r.followed ? 1 : 0;
     }
     EXPECT_EQ(allocations, 0u);
     EXPECT_TRUE(rec.ok());
@@ -82,8 +86,9 @@ void no_allocation_over_ten_thousand_steps(const std::string& scenario, bool fol
     EXPECT_GT(car.loop->counters().lessons, 500u);  // 20 s of teaching and the overrides
     EXPECT_GT(car.loop->counters().reinforcements, 10u);
     EXPECT_GT(rec.bytes(), 1'000'000u);
-    if (follow) {
-        EXPECT_TRUE(g_follower.started());  // re-armed after the failsafe: started again
+    if (follow) {  // the box was tracked, taught and steered by during the counted steps
+        EXPECT_GT(g_follower.lessons(), 100u);
+        EXPECT_GT(box_steered, 1000);
     }
     rec.close();
 }

@@ -659,3 +659,59 @@ TEST(Safety, CanFeedbackDoesNotTrainWhileDisarmedOrInFailsafe) {
 
 }  // namespace
 }  // namespace solar::drive::test
+
+namespace solar::drive::test {
+namespace {
+
+Follower g_safety_follower;  // 1.2 MB of tracker: static storage
+
+// Person following by the tracked box under the safety model: it starts only when the person
+// teaches, the switch still stops the car at once, and armed straight into auto the box never
+// steers (whatever stands in the start box now was not taught).
+TEST(Safety, TheTrackedBoxSteersOnlyAfterTeachingAndTheSwitchStillWins) {
+    HarshCar car(
+        "person", {}, 20, temp_dir("safety-follow"), 30,
+        [](Settings& s) {
+            s.follow.enabled = true;
+            s.follow.start_box = {72, 6, 16, 31};  // where person.json's person stands at first
+        },
+        {}, &g_safety_follower);
+    ASSERT_TRUE(car.boot.ok());
+    car.run_until(19);  // teaching
+    EXPECT_TRUE(g_safety_follower.started());
+    EXPECT_GT(g_safety_follower.lessons(), 100u);
+    int followed = 0;
+    while (car.dev->sim.now_s() < 30) followed += car.step().followed ? 1 : 0;
+    EXPECT_GT(followed, 200);  // handed over at 20 s: the box steers
+    // The switch low: neutral on the same step, the follower stopped.
+    car.faults.mode_switch_us = 1000;
+    const StepRecord low = car.step();
+    EXPECT_EQ(low.mode, Mode::kDisarmed);
+    EXPECT_FALSE(low.followed);
+    car.step();
+    EXPECT_TRUE(car.servos_neutral());
+    EXPECT_FALSE(g_safety_follower.started());
+    // Straight to auto: the car drives by its road learner; the box neither starts nor steers.
+    car.faults.mode_switch_us = 2000;
+    int in_auto = 0, box = 0;
+    while (car.dev->sim.now_s() < 36) {
+        const StepRecord r = car.step();
+        in_auto += r.mode == Mode::kAutoFull ? 1 : 0;
+        box += r.followed || r.follow_trusted ? 1 : 0;
+    }
+    EXPECT_GT(in_auto, 100);
+    EXPECT_EQ(box, 0);
+    EXPECT_FALSE(g_safety_follower.started());
+}
+
+TEST(Safety, FollowingEnabledWithoutAFollowerRefusesToArm) {
+    HarshCar car("person", {}, 20, temp_dir("safety-follow-none"), 30, [](Settings& s) {
+        s.follow.enabled = true;
+        s.follow.start_box = {72, 6, 16, 31};
+    });
+    EXPECT_FALSE(car.boot.ok());
+    EXPECT_NE(car.boot.refused.find("no Follower"), std::string_view::npos);
+}
+
+}  // namespace
+}  // namespace solar::drive::test

@@ -123,8 +123,8 @@ public:
     }
 
     [[nodiscard]] const TrackParams& params() const noexcept { return params_; }
-    // Between tracks only (before init(), or after a refused one): false, and nothing changes,
-    // while tracking (the model's powers are q's, its fields the kernels') or for invalid ones.
+    // Before the first init() only: false, and nothing changes, once tracking (the model's powers
+    // are q's, its fields the kernels'; another tracker for other parameters) or for invalid ones.
     bool set_params(const TrackParams& p) noexcept {
         if (started_ || !p.valid()) return false;
         params_ = p;
@@ -223,7 +223,7 @@ public:
             // taken if it is closer by a margin (a smaller box inside an even region would
             // always fit a little better), and learnt where it was sampled [ours].
             const float w0 = box_.w, h0 = box_.h;
-            float best_w = w0, best_h = h0;
+            float best_w = w0, best_h = h0, last_w = w0;
             d *= 1 - kScaleMargin;
             for (const float f : {1 + params_.scale_step, 1 / (1 + params_.scale_step)}) {
                 const float w = w0 * f, h = h0 * f;
@@ -231,6 +231,7 @@ public:
                 box_.w = w;
                 box_.h = h;
                 prepare(frame, new_cx, new_cy);
+                last_w = w;
                 evaluations += 1;
                 if (const float df = distance(kFine, 0, 0); df < d) {
                     d = df;
@@ -241,7 +242,7 @@ public:
             if (best_w == w0) d /= 1 - kScaleMargin;
             box_.w = best_w;
             box_.h = best_h;
-            prepare(frame, new_cx, new_cy);
+            if (best_w != last_w) prepare(frame, new_cx, new_cy);  // the chosen size's field
             bx = by = 0;
         }
         r.evaluations = evaluations;
