@@ -23,6 +23,7 @@ else()
   option(SOLAR_WITH_TORCH "Build the CNN peer of solar bench peers with libtorch" ON)
 endif()
 option(SOLAR_CORE_ONLY "Only core and the bare-metal programs for a Cortex-M3 (preset mcu)" OFF)
+option(SOLAR_FUZZ "Only the libFuzzer targets of tests/fuzz (preset fuzz, clang)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(SolarWarnings)
@@ -47,6 +48,29 @@ if(SOLAR_CORE_ONLY)
 endif()
 
 include(SolarSanitizers)
+
+if(SOLAR_FUZZ)
+  # The fuzz targets (tests/fuzz) and what they read with: core, the HAL, the boards' parsers,
+  # the drive app's headers and two of the CLI's sources. Everything is instrumented for
+  # libFuzzer's coverage (fuzzer-no-link); only the targets link its driver.
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "SOLAR_FUZZ needs clang (libFuzzer): use the preset fuzz")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link)
+  set(SOLAR_BUILD_BENCHMARKS OFF)
+  set(SOLAR_BUILD_TESTS OFF)
+  include(SolarDeps)
+  add_subdirectory(core)
+  add_subdirectory(hal)
+  add_subdirectory(boards/posix)
+  add_subdirectory(boards/linux_car)
+  add_subdirectory(boards/host_sim)
+  add_subdirectory(apps/drive)
+  enable_testing()
+  add_subdirectory(tests/fuzz)
+  return()
+endif()
+
 include(SolarDeps)
 
 add_subdirectory(core)

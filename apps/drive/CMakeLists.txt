@@ -10,7 +10,9 @@ add_library(solar::drive ALIAS solar_drive)
 target_link_libraries(solar_drive INTERFACE solar::drive_protocol solar::core)
 
 # The main for the board being built; host_sim needs the host tools' libraries (OpenCV).
-if(SOLAR_BOARD STREQUAL "host_sim" AND SOLAR_BUILD_TOOLS)
+if(SOLAR_FUZZ)
+  # tests/fuzz uses the headers only.
+elseif(SOLAR_BOARD STREQUAL "host_sim" AND SOLAR_BUILD_TOOLS)
   add_subdirectory(host_sim)
 elseif(SOLAR_BOARD STREQUAL "linux_car")
   add_subdirectory(linux_car)

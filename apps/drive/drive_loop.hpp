@@ -120,7 +120,16 @@ struct LoopCounters {
     std::uint64_t saves = 0, save_failures = 0, saves_blocked = 0;
     std::uint64_t can_tx_failures = 0, can_rx_frames = 0;
     std::uint64_t rc_bridge_frames = 0, servo_write_failures = 0, late_camera_waits = 0;
+    // Frames not used: one the camera had delivered already (its sequence not newer), or one of
+    // another size or format than the first (the model's features are the first's).
+    std::uint64_t repeated_frames = 0, resized_frames = 0;
+    // RC samples not used: a stick or the mode switch outside 800..2200 µs (a receiver glitch);
+    // the last good sample holds, its age counting towards the RC timeout.
+    std::uint64_t rc_glitches = 0;
 };
+
+// Pulses a receiver sends for a real stick or switch position; outside: a glitch.
+inline constexpr std::int32_t kRcPulseMinUs = 800, kRcPulseMaxUs = 2200;
 
 struct BootReport {
     ModelReport steer, throttle;
@@ -134,6 +143,11 @@ struct BootReport {
     std::string_view refused;    // why the car will not arm (a bad configuration); empty: it may
     [[nodiscard]] bool ok() const noexcept { return refused.empty(); }
 };
+
+// Luma, RGB and YUYV frames: the features' channel count is the format's bytes per pixel.
+[[nodiscard]] inline features::ImageView frame_view(const hal::Frame& f) noexcept {
+    return {f.data, f.width, f.height, f.stride_bytes, hal::bytes_per_pixel(f.format)};
+}
 
 // `Devices` is the board's bundle of device objects (camera, servo, rc, can, clock, storage,
 // watchdog). The loop borrows them and the Brain; it owns only small state.
@@ -154,7 +168,7 @@ public:
           modes_(s.safety),
           steer_enc_(config::steer_layout()),
           throttle_enc_(config::throttle_layout()),
-          regression_enc_(config::FloatSteerLayout(config::kSteerLo, config::kSteerHi)) {}
+          regression_enc_(config::FloatSteerLayout{config::kSteerLo, config::kSteerHi}) {}
 
     // Start-up: neutral outputs first (a restarted program must not inherit a pulse), the
     // configuration checked (refused: the car never arms), the transmit whitelist, the models.
@@ -221,7 +235,20 @@ public:
         d_.watchdog.kick();
         StepRecord r;
         r.stamp_ns = t0;
+        if (frame_ && have_frame_shape_ && frame_->sequence <= last_sequence_) {
+            ++counters_.repeated_frames;  // a frame seen already is no news from the road
+            frame_.reset();
+        }
+        if (frame_ && have_frame_shape_ &&
+            (frame_->width != shape_.width || frame_->height != shape_.height ||
+             frame_->format != shape_.format)) {
+            ++counters_.resized_frames;  // the learner knows the first frames' size only
+            frame_.reset();
+        }
         if (frame_) {
+            if (!have_frame_shape_) shape_ = *frame_;
+            have_frame_shape_ = true;
+            last_sequence_ = frame_->sequence;
             r.have_frame = true;
             r.frame_sequence = frame_->sequence;
             // A frame is never newer than now: a driver stamping ahead (vivid stamps about a
@@ -233,10 +260,20 @@ public:
         Inputs in;
         in.now_ns = t0;
         receive_can(in, t0);  // first: an RC bridge's pulses arrive over the bus
-        const hal::RcSample rc = d_.rc.latest();
+        const std::size_t mode_ch = d_.rc.mode_channel();  // checked at boot
+        hal::RcSample rc = d_.rc.latest();
+        const auto glitch = [](hal::PulseUs p) {
+            return p.us < kRcPulseMinUs || p.us > kRcPulseMaxUs;
+        };
+        if (rc.valid && (glitch(rc.pulse[0]) || glitch(rc.pulse[1]) ||
+                         (mode_ch < rc.pulse.size() && glitch(rc.pulse[mode_ch])))) {
+            ++counters_.rc_glitches;
+            rc = last_good_rc_;  // its stamp is the good one's: the RC timeout runs on
+        } else if (rc.valid) {
+            last_good_rc_ = rc;
+        }
         in.stick_steer = s_.rc_steer.to_normalised(rc.pulse[0]);
         in.stick_throttle = s_.rc_throttle.to_normalised(rc.pulse[1]);
-        const std::size_t mode_ch = d_.rc.mode_channel();  // checked at boot
         in.mode_switch =
             mode_ch < rc.pulse.size() ? switch_position(rc.pulse[mode_ch]) : SwitchPosition::kLow;
         in.rc_valid = rc.valid;
@@ -247,6 +284,13 @@ public:
         if constexpr (requires { d_.camera.streaming(); })
             in.camera_gone = !frame_ && !d_.camera.streaming();
         in.last_step_ns = last_step_ns_;
+        // A loop that did not run for longer than a frame period and its budget (the process
+        // stopped, the machine paused) held the last outputs all that while: an overrun too.
+        if (last_t0_ns_ > 0 &&
+            t0 - last_t0_ns_ > s_.safety.frame_period_ns + s_.safety.loop_budget_ns)
+            in.last_step_ns =
+                std::max(in.last_step_ns, t0 - last_t0_ns_ - s_.safety.frame_period_ns);
+        last_t0_ns_ = t0;
         in.servo_fault = servo_fault_;
         // Lost for how long while the learner steered (as of the previous frame): counted from
         // the episode's start or from when the learner last took the steering, if later.
@@ -370,9 +414,8 @@ public:
         return {tx_.data(), n_tx_};
     }
 
-    // Luma, RGB and YUYV frames: the features' channel count is the format's bytes per pixel.
     [[nodiscard]] static features::ImageView view(const hal::Frame& f) noexcept {
-        return {f.data, f.width, f.height, f.stride_bytes, hal::bytes_per_pixel(f.format)};
+        return frame_view(f);
     }
 
 private:
@@ -727,10 +770,14 @@ private:
     }
     can::Receiver receiver_;
     std::optional<hal::Frame> frame_;
+    hal::Frame shape_{};  // the first frame's size and format (its pixels are not kept)
+    bool have_frame_shape_ = false;
+    std::uint64_t last_sequence_ = 0;
+    hal::RcSample last_good_rc_{};  // invalid until a good sample came
     LoopCounters counters_;
     can::RoutePrior route_ = can::RoutePrior::kNone;
     std::optional<double> speed_limit_mps_;  // the host's last limit; none before any command
-    hal::StampNs last_frame_ns_ = 0, last_step_ns_ = 0, last_save_ns_ = 0;
+    hal::StampNs last_frame_ns_ = 0, last_step_ns_ = 0, last_save_ns_ = 0, last_t0_ns_ = 0;
     hal::StampNs last_out_ns_ = 0;
     double out_steer_ = 0, out_throttle_ = 0;
     int unsure_run_ = 0, sure_run_ = 0;

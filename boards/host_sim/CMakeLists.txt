@@ -16,5 +16,9 @@ add_custom_command(OUTPUT ${SOLAR_PHOTOS_DIR}/.stamp
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/photos/fetch-photos.sh ${SOLAR_PHOTOS_DIR}
   DEPENDS photos/fetch-photos.sh photos/photos.txt
   COMMENT "Ground photographs from Debian packages into ${SOLAR_PHOTOS_DIR}")
-add_custom_target(photos ALL DEPENDS ${SOLAR_PHOTOS_DIR}/.stamp)
+if(SOLAR_FUZZ)
+  add_custom_target(photos DEPENDS ${SOLAR_PHOTOS_DIR}/.stamp)  # the fuzz targets read none
+else()
+  add_custom_target(photos ALL DEPENDS ${SOLAR_PHOTOS_DIR}/.stamp)
+endif()
 target_compile_definitions(solar_host_sim PRIVATE SOLAR_PHOTOS_DIR="${SOLAR_PHOTOS_DIR}")

@@ -24,6 +24,11 @@ if(SOLAR_BUILD_TOOLS AND SOLAR_BOARD STREQUAL "host_sim")
     SOURCES drive/test_safety.cpp
     LIBS solar_drive_host_sim
     LABELS unit)
+  # Fault injection (issue [10]): the medium, camera, bus, receiver and clock failing.
+  solar_add_gtest(NAME test_drive_faults
+    SOURCES drive/test_faults.cpp
+    LIBS solar_drive_host_sim
+    LABELS unit)
   solar_add_gtest(NAME test_drive_alloc
     SOURCES drive/test_drive_alloc.cpp
     LIBS solar_drive_host_sim solar_test_support

@@ -82,6 +82,18 @@ TEST(CliChannels, EncodeFlagsBadValuesAndFailsAtTheEnd) {
     EXPECT_EQ(out[3]["status"], "ok");
 }
 
+// Found by tests/fuzz (fuzz_channel_lines): a refused line that is not UTF-8 made the refusal's
+// JSON throw, and the CLI died; its bytes are replaced now, and the lines after it still count.
+TEST(CliChannels, ALineThatIsNotUtf8IsRefusedAndTheRestRead) {
+    const CliRun r = run("channels encode", "0.5\n\xff\xfe 1\n-0.25\n");
+    EXPECT_EQ(r.status, 1);
+    const auto out = lines(r.out);
+    ASSERT_EQ(out.size(), 3u);
+    EXPECT_EQ(out[1]["line"], 2);
+    EXPECT_NE(out[1]["error"].get<std::string>().find("\xEF\xBF\xBD"), std::string::npos);
+    EXPECT_EQ(out[2]["status"], "ok");
+}
+
 TEST(CliChannels, DecodeFindsBothModesAndReadsEncodeOutput) {
     const CliRun two = run("channels decode --from-values", "-0.5 0.5 0.5\n");
     ASSERT_EQ(two.status, 0);

@@ -14,14 +14,13 @@
 
 #include "../plot/plot.hpp"
 #include "channel_dispatch.hpp"
+#include "channel_lines.hpp"
 
 namespace solar::cli {
 namespace {
 
 namespace ch = solar::channels;
 using nlohmann::json;
-
-constexpr int kMaxModes = 16;
 
 std::vector<int> channel_list() {
     std::vector<int> v;
@@ -30,41 +29,6 @@ std::vector<int> channel_list() {
     }
     (SupportedChannels{});
     return v;
-}
-
-std::string trim(const std::string& s) {
-    const auto b = s.find_first_not_of(" \t\r");
-    if (b == std::string::npos) return {};
-    return s.substr(b, s.find_last_not_of(" \t\r") - b + 1);
-}
-
-// Parses a whole token as a double ("nan", "inf" included); false if anything is left over.
-bool parse_double(const std::string& token, double& out) {
-    if (token.empty()) return false;
-    char* end = nullptr;
-    out = std::strtod(token.c_str(), &end);
-    return end == token.c_str() + token.size();
-}
-
-// Splits on whitespace and commas, parsing each piece as a number.
-bool parse_numbers(const std::string& line, std::vector<double>& out, std::string& bad) {
-    out.clear();
-    std::string token;
-    std::istringstream in(line);
-    std::string piece;
-    while (in >> piece) {
-        std::stringstream parts(piece);
-        while (std::getline(parts, token, ',')) {
-            if (token.empty()) continue;
-            double v = 0;
-            if (!parse_double(token, v)) {
-                bad = token;
-                return false;
-            }
-            out.push_back(v);
-        }
-    }
-    return true;
 }
 
 // Reads stdin line by line, skipping blanks and '#' comments; returns how many lines failed.
@@ -80,19 +44,10 @@ int for_each_input_line(F&& f) {
         if (!f(t, error)) {
             ++failed;
             std::cerr << "line " << number << ": " << error << "\n";
-            std::cout << json{{"line", number}, {"error", error}}.dump() << "\n";
+            std::cout << refusal_line(number, error) << "\n";
         }
     }
     return failed;
-}
-
-json modes_json(const auto& modes, int limit) {
-    json list = json::array();
-    for (int i = 0; i < modes.count && i < limit; ++i)
-        list.push_back({{"value", modes[i].value},
-                        {"evidence", modes[i].evidence},
-                        {"coherence", modes[i].coherence}});
-    return {{"status", std::string(ch::to_string(modes.status))}, {"modes", list}};
 }
 
 ch::Readout readout_from_name(const std::string& name, const std::string& basis) {
@@ -147,20 +102,8 @@ int run_encode(const LayoutOptions& o, bool dense) {
     int failed = 0;
     with_encoder(o, [&](const auto& enc) {
         failed = for_each_input_line([&](const std::string& line, std::string& error) {
-            double x = 0;
-            if (!parse_double(line, x)) {
-                error = "not a number: '" + line + "'";
-                return false;
-            }
-            const auto code = enc.encode(x);
-            json out = {{"value", x},
-                        {"status", std::string(ch::to_string(code.status))},
-                        {"first", code.first},
-                        {"weights", code.weight}};
-            if (dense) {
-                const auto d = ch::to_dense(code);
-                out["dense"] = std::vector<double>(d.data(), d.data() + d.size());
-            }
+            json out;
+            if (!encode_line(enc, line, dense, out, error)) return false;
             std::cout << out.dump() << "\n";
             return true;
         });
@@ -168,64 +111,14 @@ int run_encode(const LayoutOptions& o, bool dense) {
     return failed == 0 ? 0 : 1;
 }
 
-// A channel vector from a line: N numbers, or an `encode` JSON object (dense or sparse).
-template <class Enc>
-bool vector_from_line(const Enc& enc, const std::string& line, bool from_values,
-                      ch::Dense<double, Enc::kChannels>& c, std::string& error) {
-    constexpr int n = Enc::kChannels;
-    c.setZero();
-    std::vector<double> values;
-    if (line[0] == '{') {
-        json j;
-        try {
-            j = json::parse(line);
-            if (j.contains("dense")) {
-                values = j.at("dense").get<std::vector<double>>();
-            } else {
-                const int first = j.at("first").get<int>();
-                const auto w = j.at("weights").get<std::vector<double>>();
-                if (first < 0 || first >= n || w.size() != 3) {
-                    error = "sparse code does not fit " + std::to_string(n) + " channels";
-                    return false;
-                }
-                for (int k = 0; k < 3; ++k) c((first + k) % n) += w[static_cast<std::size_t>(k)];
-                return true;
-            }
-        } catch (const json::exception& e) {
-            error = std::string("bad JSON: ") + e.what();
-            return false;
-        }
-    } else {
-        std::string bad;
-        if (!parse_numbers(line, values, bad)) {
-            error = "not a number: '" + bad + "'";
-            return false;
-        }
-    }
-    if (from_values) {
-        for (const double x : values) ch::accumulate(c, enc.encode(x));
-        return true;
-    }
-    if (values.size() != static_cast<std::size_t>(n)) {
-        error = fmt::format("expected {} channel values, got {}", n, values.size());
-        return false;
-    }
-    for (int k = 0; k < n; ++k) c(k) = values[static_cast<std::size_t>(k)];
-    return true;
-}
-
 int run_decode(const LayoutOptions& o, int modes, const std::string& decoder, bool from_values) {
     if (!check_layout(o)) return 2;
     const ch::Readout readout = readout_from_name(decoder, o.basis);
     int failed = 0;
     with_encoder(o, [&](const auto& enc) {
-        using Enc = std::decay_t<decltype(enc)>;
         failed = for_each_input_line([&](const std::string& line, std::string& error) {
-            ch::Dense<double, Enc::kChannels> c;
-            if (!vector_from_line(enc, line, from_values, c, error)) return false;
-            const auto m = ch::decode_with<kMaxModes>(readout, enc, c);
-            json out = modes_json(m, modes);
-            out["decoder"] = std::string(ch::to_string(readout));
+            json out;
+            if (!decode_line(enc, readout, line, from_values, modes, out, error)) return false;
             std::cout << out.dump() << "\n";
             return true;
         });

@@ -32,14 +32,24 @@ std::string strip(const std::string& path) {
 
 bool walk_drive_log(const std::string& path, bool progress, const LogStepFn& fn, DriveLogInfo& info,
                     std::string& error, const LogSegmentFn& on_segment) {
-    info = {};
-    info.stem = strip(path);
-    const std::string& stem = info.stem;
+    const std::string stem = strip(path);
     std::ifstream logf(stem + ".slog", std::ios::binary);
     if (!logf) {
+        info = {};
+        info.stem = stem;
         error = "cannot open " + stem + ".slog";
         return false;
     }
+    std::ifstream idxf(stem + ".sidx", std::ios::binary);
+    return walk_drive_log(logf, idxf ? &idxf : nullptr, stem, progress, fn, info, error,
+                          on_segment);
+}
+
+bool walk_drive_log(std::istream& logf, std::istream* idxf, const std::string& stem, bool progress,
+                    const LogStepFn& fn, DriveLogInfo& info, std::string& error,
+                    const LogSegmentFn& on_segment, std::size_t max_frame_bytes) {
+    info = {};
+    info.stem = stem;
     std::array<std::uint8_t, dl::kHeaderBytes> hb{};
     logf.read(reinterpret_cast<char*>(hb.data()), hb.size());
     if (!logf || std::memcmp(hb.data(), dl::kLogMagic.data(), 4) != 0) {
@@ -61,15 +71,22 @@ bool walk_drive_log(const std::string& path, bool progress, const LogStepFn& fn,
                             info.height, info.channels);
         return false;
     }
+    const std::size_t frame_bytes = static_cast<std::size_t>(info.width) *
+                                    static_cast<std::size_t>(info.height) *
+                                    static_cast<std::size_t>(info.channels);
+    if (frame_bytes > max_frame_bytes) {
+        error = fmt::format("{}.slog has frames of {} bytes; at most {} are read", stem,
+                            frame_bytes, max_frame_bytes);
+        return false;
+    }
 
     // The index; without one (a log cut short), the records are walked instead.
     std::vector<IndexEntry> index;
-    std::ifstream idxf(stem + ".sidx", std::ios::binary);
     std::array<std::uint8_t, 16> ih{};
-    if (idxf.read(reinterpret_cast<char*>(ih.data()), ih.size()) &&
+    if (idxf && idxf->read(reinterpret_cast<char*>(ih.data()), ih.size()) &&
         std::memcmp(ih.data(), dl::kIndexMagic.data(), 4) == 0) {
         std::array<std::uint8_t, dl::kIndexEntryBytes> e{};
-        while (idxf.read(reinterpret_cast<char*>(e.data()), e.size()))
+        while (idxf->read(reinterpret_cast<char*>(e.data()), e.size()))
             index.push_back({dl::detail::take<std::int64_t>(e.data()),
                              dl::detail::take<std::uint64_t>(e.data() + 8),
                              dl::detail::take<std::uint32_t>(e.data() + 16),
@@ -89,15 +106,14 @@ bool walk_drive_log(const std::string& path, bool progress, const LogStepFn& fn,
     }
     info.records = index.size();
 
-    std::vector<std::uint8_t> frame(static_cast<std::size_t>(info.width) *
-                                    static_cast<std::size_t>(info.height) *
-                                    static_cast<std::size_t>(info.channels));
+    std::vector<std::uint8_t> frame(frame_bytes);
     const features::ImageView view{frame.data(), info.width, info.height,
                                    info.width * info.channels, info.channels};
     bool have_frame = false;
     int shown = -1;
     for (std::size_t i = 0; i < index.size(); ++i) {
         const IndexEntry& e = index[i];
+        logf.clear();  // a bad record before (read past the end) must not spoil the ones after
         logf.seekg(static_cast<std::streamoff>(e.offset + dl::kRecordHeaderBytes));
         if (e.type == static_cast<std::uint32_t>(dl::RecordType::kFrame)) {
             if (e.bytes != frame.size() ||

@@ -5,6 +5,7 @@
 
 #include <cstddef>
 #include <functional>
+#include <istream>
 #include <string>
 
 #include "drive/drive_log.hpp"
@@ -31,5 +32,13 @@ using LogSegmentFn = std::function<void(const drive::log::SegmentEntry& segment)
 // draws a progress bar on stderr.
 bool walk_drive_log(const std::string& path, bool progress, const LogStepFn& fn, DriveLogInfo& info,
                     std::string& error, const LogSegmentFn& on_segment = {});
+
+// The same from streams: `log` holds NAME.slog, `index` NAME.sidx (nullptr: no index); `stem`
+// names the log in messages. Frames larger than `max_frame_bytes` are refused (a header's size
+// is checked before anything is allocated for it).
+bool walk_drive_log(std::istream& log, std::istream* index, const std::string& stem, bool progress,
+                    const LogStepFn& fn, DriveLogInfo& info, std::string& error,
+                    const LogSegmentFn& on_segment = {},
+                    std::size_t max_frame_bytes = std::size_t{8192} * 8192 * 3);
 
 }  // namespace solar::cli

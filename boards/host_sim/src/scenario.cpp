@@ -97,8 +97,14 @@ Material read_material(const json& j, const std::string& where, const std::strin
     return m;
 }
 
+// A world's sizes: segments up to 2 km, arcs of up to three turns, roads up to 20 km (400,000
+// samples at 5 cm), within 100 km of the origin. Larger numbers are typing errors, and would
+// overflow the sample counts.
+constexpr double kMaxSegmentM = 2000, kMaxArcDeg = 1080, kMaxRoadM = 20000, kMaxCoordM = 1e5;
+
 std::vector<Segment> read_segments(const json& j, const std::string& where) {
     std::vector<Segment> segs;
+    double total_m = 0;
     for (const auto& s : j) {
         if (!s.is_array() || s.empty())
             fail(where, "a segment is [\"straight\", L] or [\"arc\", R, deg]");
@@ -107,17 +113,24 @@ std::vector<Segment> read_segments(const json& j, const std::string& where) {
         if (kind == "straight" && s.size() == 2) {
             seg.kind = Segment::Kind::kStraight;
             seg.length_m = s.at(1).get<double>();
-            if (!(seg.length_m > 0)) fail(where, "straight length must be > 0");
+            if (!(seg.length_m > 0 && seg.length_m <= kMaxSegmentM))
+                fail(where, "straight length must be in (0, 2000] m");
+            total_m += seg.length_m;
         } else if (kind == "arc" && s.size() == 3) {
             seg.kind = Segment::Kind::kArc;
             seg.radius_m = s.at(1).get<double>();
-            seg.angle_rad = s.at(2).get<double>() * kDeg;
-            if (!(seg.radius_m > 0)) fail(where, "arc radius must be > 0");
+            const double deg = s.at(2).get<double>();
+            seg.angle_rad = deg * kDeg;
+            if (!(seg.radius_m > 0 && seg.radius_m <= kMaxSegmentM))
+                fail(where, "arc radius must be in (0, 2000] m");
+            if (!(std::abs(deg) <= kMaxArcDeg)) fail(where, "arc angle must be in -1080..1080 deg");
+            total_m += std::abs(seg.angle_rad) * seg.radius_m;
         } else {
             fail(where, "unknown segment '" + s.dump() + "'");
         }
         segs.push_back(seg);
     }
+    if (total_m > kMaxRoadM) fail(where, "a road must be at most 20 km long");
     return segs;
 }
 
@@ -142,7 +155,9 @@ void read_roads(const json& jr, Scenario& sc) {
                 start = f.pose_at(f.length_m());
             } else if (r.contains("start")) {
                 const auto v = r.at("start").get<std::vector<double>>();
-                if (v.size() != 3) fail(where, "start is [x_m, y_m, heading_deg]");
+                if (v.size() != 3 || !(std::abs(v[0]) <= kMaxCoordM) ||
+                    !(std::abs(v[1]) <= kMaxCoordM) || !(std::abs(v[2]) <= 3600))
+                    fail(where, "start is [x_m, y_m, heading_deg], within 100 km of the origin");
                 start = {v[0], v[1], v[2] * kDeg};
             }
             Road& road = sc.roads.roads[i];

@@ -38,6 +38,41 @@ std::uint32_t fourcc(hal::PixelFormat f) noexcept {
 }
 }  // namespace
 
+bool check_geometry(std::uint32_t width, std::uint32_t height, std::uint32_t bytes_per_line,
+                    hal::PixelFormat format, FrameGeometry& out, const char*& why) noexcept {
+    if (width == 0 || height == 0 || width > kMaxSide || height > kMaxSide) {
+        why = "the driver chose a frame size of 0 or above 4096 pixels a side";
+        return false;
+    }
+    const std::uint32_t row = width * static_cast<std::uint32_t>(hal::bytes_per_pixel(format));
+    const std::uint32_t stride = bytes_per_line < row ? row : bytes_per_line;
+    if (stride > 4 * row) {
+        why = "the driver chose a stride of more than four rows of pixels";
+        return false;
+    }
+    out = {static_cast<int>(width), static_cast<int>(height), static_cast<int>(stride), format};
+    return true;
+}
+
+BufferVerdict judge_buffer(const DequeuedBuffer& b, int n_buffers, std::size_t mapped_bytes,
+                           const FrameGeometry& g) noexcept {
+    if ((b.flags & V4L2_BUF_FLAG_ERROR) || b.bytesused == 0 || n_buffers <= 0 ||
+        b.index >= static_cast<std::uint32_t>(n_buffers))
+        return BufferVerdict::kSkip;
+    const std::size_t need =
+        static_cast<std::size_t>(g.stride) * static_cast<std::size_t>(g.height);
+    if (need == 0 || b.bytesused < need || mapped_bytes < need) return BufferVerdict::kSkip;
+    return BufferVerdict::kFrame;
+}
+
+hal::StampNs buffer_stamp_ns(const DequeuedBuffer& b, hal::StampNs now_ns) noexcept {
+    if ((b.flags & V4L2_BUF_FLAG_TIMESTAMP_MASK) != V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC)
+        return now_ns;
+    if (b.tv_sec < 0 || b.tv_sec > 1'000'000'000'000LL || b.tv_usec < 0 || b.tv_usec >= 1'000'000)
+        return now_ns;  // a stamp no clock gives: the driver's bug, not a time
+    return b.tv_sec * hal::kNsPerS + b.tv_usec * 1000;
+}
+
 CameraV4l2::CameraV4l2(std::string_view device, const CameraConfig& c) noexcept : cfg_(c) {
     std::snprintf(path_.data(), path_.size(), "%.*s", static_cast<int>(device.size()),
                   device.data());
@@ -108,11 +143,18 @@ hal::Status CameraV4l2::open() noexcept {
         close_device();
         return hal::Status::kInvalidArgument;
     }
-    width_ = static_cast<int>(fmt.fmt.pix.width);
-    height_ = static_cast<int>(fmt.fmt.pix.height);
-    stride_ = static_cast<int>(fmt.fmt.pix.bytesperline);
-    if (stride_ < width_ * hal::bytes_per_pixel(cfg_.format))
-        stride_ = width_ * hal::bytes_per_pixel(cfg_.format);
+    FrameGeometry g;
+    const char* why = "";
+    if (!check_geometry(fmt.fmt.pix.width, fmt.fmt.pix.height, fmt.fmt.pix.bytesperline,
+                        cfg_.format, g, why)) {
+        errno = EINVAL;
+        fail(why);
+        close_device();
+        return hal::Status::kInvalidArgument;
+    }
+    width_ = g.width;
+    height_ = g.height;
+    stride_ = g.stride;
     v4l2_streamparm parm{};
     parm.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
     parm.parm.capture.timeperframe = {1, static_cast<std::uint32_t>(cfg_.fps)};
@@ -176,7 +218,8 @@ std::optional<hal::Frame> CameraV4l2::try_latest() noexcept {
         ++reopens_;
     }
     int newest = -1;
-    v4l2_buffer got{};
+    DequeuedBuffer got{};
+    const FrameGeometry g{width_, height_, stride_, cfg_.format};
     while (true) {
         v4l2_buffer b{};
         b.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
@@ -188,10 +231,15 @@ std::optional<hal::Frame> CameraV4l2::try_latest() noexcept {
             close_device();
             return std::nullopt;
         }
-        if (b.flags & V4L2_BUF_FLAG_ERROR || b.bytesused == 0 ||
-            b.index >= static_cast<std::uint32_t>(n_buffers_)) {
-            ++skipped_;
-            (void)requeue(static_cast<int>(b.index));
+        const DequeuedBuffer d{b.index, b.bytesused, b.flags, b.timestamp.tv_sec,
+                               b.timestamp.tv_usec};
+        const std::size_t mapped = b.index < static_cast<std::uint32_t>(n_buffers_)
+                                       ? len_[static_cast<std::size_t>(b.index)]
+                                       : 0;
+        if (judge_buffer(d, n_buffers_, mapped, g) != BufferVerdict::kFrame) {
+            ++skipped_;  // flagged bad, empty, truncated: no frame
+            if (b.index < static_cast<std::uint32_t>(n_buffers_))
+                (void)requeue(static_cast<int>(b.index));
             continue;
         }
         if (newest >= 0) {
@@ -199,21 +247,12 @@ std::optional<hal::Frame> CameraV4l2::try_latest() noexcept {
             (void)requeue(newest);
         }
         newest = static_cast<int>(b.index);
-        got = b;
+        got = d;
     }
     if (newest < 0) return std::nullopt;
-    const std::size_t need = static_cast<std::size_t>(stride_) * static_cast<std::size_t>(height_);
-    if (got.bytesused < need) {  // a truncated frame is no frame
-        ++skipped_;
-        (void)requeue(newest);
-        return std::nullopt;
-    }
     if (held_ >= 0) (void)requeue(held_);
     held_ = newest;
-    hal::StampNs stamp = monotonic_ns();
-    if ((got.flags & V4L2_BUF_FLAG_TIMESTAMP_MASK) == V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC)
-        stamp = static_cast<hal::StampNs>(got.timestamp.tv_sec) * hal::kNsPerS +
-                static_cast<hal::StampNs>(got.timestamp.tv_usec) * 1000;
+    const hal::StampNs stamp = buffer_stamp_ns(got, monotonic_ns());
     return hal::Frame{static_cast<const std::uint8_t*>(mem_[static_cast<std::size_t>(newest)]),
                       width_,
                       height_,

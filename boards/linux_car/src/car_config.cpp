@@ -351,12 +351,111 @@ private:
     CarConfig& cfg_;
 };
 
+// "LINE: what" for the first input toml++ must not see, or "" with `clean` the text it may see.
+// toml++ reaches __builtin_unreachable whenever it asks whether a code point U+00A1..U+0499 is
+// whitespace (after a value, a backslash, a broken token...): it never sees a byte above 0x7F.
+// In comments they become '?' (nothing reads a comment); anywhere else they are refused (device
+// paths, names and values are ASCII).
+std::string unparseable_by_tomlplusplus(std::string_view text, std::string& clean) {
+    clean.assign(text);
+    enum class In { kCode, kComment, kBasic, kLiteral, kMultiBasic, kMultiLiteral } in = In::kCode;
+    long line = 1;
+    bool line_start = true;
+    const auto at = [&](std::size_t i, std::string_view s) {
+        return text.substr(i, s.size()) == s;
+    };
+    for (std::size_t i = 0; i < text.size(); ++i) {
+        const char c = text[i];
+        const auto u = static_cast<unsigned char>(c);
+        if ((u < 0x20 && c != '\t' && c != '\n' && c != '\r') || u == 0x7F)
+            return std::to_string(line) + ": a control character (byte " + std::to_string(u) +
+                   "): not a text file";
+        if (c == '\n') {
+            ++line;
+            line_start = true;
+            if (in == In::kComment || in == In::kBasic || in == In::kLiteral) in = In::kCode;
+            continue;
+        }
+        if (u > 0x7F) {
+            if (in != In::kComment)
+                return std::to_string(line) +
+                       ": a byte above 0x7F outside a comment (names and values are ASCII)";
+            clean[i] = '?';
+            continue;
+        }
+        switch (in) {
+            case In::kComment:
+                continue;
+            case In::kBasic:
+                if (c == '\\' && i + 1 < text.size() && (text[i + 1] == '"' || text[i + 1] == '\\'))
+                    ++i;  // an escaped quote or backslash: not the string's end
+                else if (c == '"')
+                    in = In::kCode;
+                continue;
+            case In::kLiteral:
+                if (c == '\'') in = In::kCode;
+                continue;
+            case In::kMultiBasic:
+                if (c == '\\' && i + 1 < text.size() && (text[i + 1] == '"' || text[i + 1] == '\\'))
+                    ++i;
+                else if (at(i, "\"\"\"")) {
+                    in = In::kCode;
+                    i += 2;
+                }
+                continue;
+            case In::kMultiLiteral:
+                if (at(i, "\'\'\'")) {
+                    in = In::kCode;
+                    i += 2;
+                }
+                continue;
+            case In::kCode:
+                break;
+        }
+        if (line_start && c == '[') {
+            // A table header (a line of a multi-line array starts with a value: a digit, a quote,
+            // a sign or another '[', which is refused too: car.toml nests no arrays).
+            std::size_t k = i + 1;
+            if (k < text.size() && text[k] == '[') ++k;
+            while (k < text.size() && (text[k] == ' ' || text[k] == '\t')) ++k;
+            const char n = k < text.size() ? text[k] : '\n';
+            const bool starts = (n >= 'a' && n <= 'z') || (n >= 'A' && n <= 'Z') ||
+                                (n >= '0' && n <= '9') || n == '_' || n == '-' || n == '"' ||
+                                n == '\'';
+            if (!starts) return std::to_string(line) + ": a [table] header needs a name";
+        }
+        if (c != ' ' && c != '\t') line_start = false;
+        if (c == '#') {
+            in = In::kComment;
+        } else if (at(i, "\"\"\"")) {
+            in = In::kMultiBasic;
+            i += 2;
+        } else if (at(i, "\'\'\'")) {
+            in = In::kMultiLiteral;
+            i += 2;
+        } else if (c == '"') {
+            in = In::kBasic;
+        } else if (c == '\'') {
+            in = In::kLiteral;
+        }
+    }
+    return {};
+}
+
 }  // namespace
 
 std::string parse_car_config(std::string_view text, const std::string& name, CarConfig& cfg) {
     CarConfig out = cfg;  // nothing changes unless all of it is good
+    // Two inputs toml++ 3.3 (Debian 12) cannot take, found by tests/fuzz: a control character
+    // (TOML allows none but tab and line ends; a NUL in a key trips an assertion) and a table
+    // header whose name starts with neither a bare-key character nor a quote ("[ = 1", "[[["):
+    // its parser assumes it does (marzer/tomlplusplus#301: an abort in a debug build, undefined
+    // behaviour in a release one). Both are refused here, before it sees the text.
+    std::string clean;
+    if (const std::string why = unparseable_by_tomlplusplus(text, clean); !why.empty())
+        return name + ":" + why;
     try {
-        const toml::table root = toml::parse(text, name);
+        const toml::table root = toml::parse(clean, name);
         Reader r(name, out);
         r.section(root);
         r.across();

@@ -12,6 +12,16 @@
 
 namespace solar::posix {
 
+const FileOps kSystemFileOps{
+    [](const char* path, int flags, mode_t mode) noexcept { return ::open(path, flags, mode); },
+    [](int fd, const void* data, std::size_t n) noexcept { return ::write(fd, data, n); },
+    [](int fd, void* data, std::size_t n) noexcept { return ::read(fd, data, n); },
+    [](int fd) noexcept { return ::fsync(fd); },
+    [](int fd) noexcept { return ::close(fd); },
+    [](const char* from, const char* to) noexcept { return ::rename(from, to); },
+    [](const char* path) noexcept { return ::unlink(path); },
+};
+
 StorageFile::StorageFile(std::string_view folder, Completion completion) noexcept {
     const std::size_t n = std::min(folder.size(), folder_.size() - 1);
     std::memcpy(folder_.data(), folder.data(), n);
@@ -112,30 +122,30 @@ hal::Status StorageFile::replace(std::string_view name, std::span<const std::byt
     if (!path(name, ".tmp", tmp) || !path(name, "", final_path))
         return hal::Status::kInvalidArgument;
     // A temporary left by a write that died (maybe read-only, or longer) is replaced, not reused.
-    ::unlink(tmp.data());
-    const int fd = ::open(tmp.data(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+    ops_->unlink(tmp.data());
+    const int fd = ops_->open(tmp.data(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
     if (fd < 0) return hal::Status::kIoError;
     std::size_t done = 0;
     while (done < blob.size()) {
-        const ssize_t w = ::write(fd, blob.data() + done, blob.size() - done);
+        const ssize_t w = ops_->write(fd, blob.data() + done, blob.size() - done);
         if (w < 0 && errno == EINTR) continue;
         if (w <= 0) {
-            ::close(fd);
-            ::unlink(tmp.data());
+            ops_->close(fd);
+            ops_->unlink(tmp.data());
             return hal::Status::kIoError;
         }
         done += static_cast<std::size_t>(w);
     }
-    const bool synced = ::fsync(fd) == 0;
-    if (::close(fd) != 0 || !synced || ::rename(tmp.data(), final_path.data()) != 0) {
-        ::unlink(tmp.data());
+    const bool synced = ops_->fsync(fd) == 0;
+    if (ops_->close(fd) != 0 || !synced || ops_->rename(tmp.data(), final_path.data()) != 0) {
+        ops_->unlink(tmp.data());
         return hal::Status::kIoError;
     }
     // Make the rename itself durable.
-    const int dir = ::open(folder_.data(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+    const int dir = ops_->open(folder_.data(), O_RDONLY | O_DIRECTORY | O_CLOEXEC, 0);
     if (dir >= 0) {
-        ::fsync(dir);
-        ::close(dir);
+        ops_->fsync(dir);
+        ops_->close(dir);
     }
     return hal::Status::kOk;
 }
@@ -144,23 +154,23 @@ hal::Status StorageFile::read(std::string_view name, std::span<std::byte> out,
                               std::size_t& size) noexcept {
     Path p{};
     if (!path(name, "", p)) return hal::Status::kInvalidArgument;
-    const int fd = ::open(p.data(), O_RDONLY | O_CLOEXEC);
+    const int fd = ops_->open(p.data(), O_RDONLY | O_CLOEXEC, 0);
     if (fd < 0) return errno == ENOENT ? hal::Status::kNotFound : hal::Status::kIoError;
     struct stat st {};
     if (::fstat(fd, &st) != 0) {
-        ::close(fd);
+        ops_->close(fd);
         return hal::Status::kIoError;
     }
     size = static_cast<std::size_t>(st.st_size);
     const std::size_t want = size < out.size() ? size : out.size();  // a larger blob: its head
     std::size_t done = 0;
     while (done < want) {
-        const ssize_t r = ::read(fd, out.data() + done, want - done);
+        const ssize_t r = ops_->read(fd, out.data() + done, want - done);
         if (r < 0 && errno == EINTR) continue;
         if (r <= 0) break;
         done += static_cast<std::size_t>(r);
     }
-    ::close(fd);
+    ops_->close(fd);
     if (done != want) return hal::Status::kIoError;
     return size > out.size() ? hal::Status::kOverflow : hal::Status::kOk;
 }
@@ -168,14 +178,14 @@ hal::Status StorageFile::read(std::string_view name, std::span<std::byte> out,
 hal::Status StorageFile::remove(std::string_view name) noexcept {
     Path p{};
     if (!path(name, "", p)) return hal::Status::kInvalidArgument;
-    if (::unlink(p.data()) == 0) return hal::Status::kOk;
+    if (ops_->unlink(p.data()) == 0) return hal::Status::kOk;
     return errno == ENOENT ? hal::Status::kNotFound : hal::Status::kIoError;
 }
 
 hal::Status StorageFile::rename(std::string_view from, std::string_view to) noexcept {
     Path a{}, b{};
     if (!path(from, "", a) || !path(to, "", b)) return hal::Status::kInvalidArgument;
-    if (::rename(a.data(), b.data()) == 0) return hal::Status::kOk;
+    if (ops_->rename(a.data(), b.data()) == 0) return hal::Status::kOk;
     return errno == ENOENT ? hal::Status::kNotFound : hal::Status::kIoError;
 }
 

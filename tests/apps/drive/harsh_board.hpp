@@ -32,6 +32,14 @@ struct Faults {
     std::optional<int> mode_switch_us;     // ... and the mode switch
     bool whitelist_fails = false;
     bool filters_fail = false;
+    // tests/apps/drive/test_faults.cpp's faults:
+    hal::StampNs camera_delay_ns = 0;   // frames arrive this much later than they were taken
+    bool camera_repeats = false;        // the camera hands out its last frame again, every time
+    bool camera_half_size = false;      // frames come at half the width and height
+    std::optional<int> steer_stick_us;  // the person's steering stick, replacing the teacher's
+    bool rc_dropped = false;            // the receiver reports no signal
+    bool can_bus_off = false;           // the bus is off: nothing is received, sends fail
+    const posix::FileOps* file_ops = nullptr;  // the storage's system calls (null: the kernel's)
 };
 
 class HarshClock {
@@ -50,8 +58,19 @@ public:
     HarshCamera(hs::Simulation& sim, Faults& f) noexcept : sim_(sim), f_(f), inner_(sim) {}
     [[nodiscard]] std::optional<hal::Frame> try_latest() noexcept { return inner_.try_latest(); }
     [[nodiscard]] std::optional<hal::Frame> wait_latest(hal::StampNs deadline_ns) noexcept {
+        if (f_.camera_repeats && last_) {  // waits out the deadline (time moves in physics steps)
+            sim_.advance_to(deadline_ns - f_.clock_offset_ns + hs::Simulation::kPhysicsStepNs - 1);
+            return last_;
+        }
         auto frame = inner_.wait_latest(deadline_ns - f_.clock_offset_ns);
         if (f_.camera_overshoot_ns > 0) sim_.advance_to(sim_.now_ns() + f_.camera_overshoot_ns);
+        if (!frame) return frame;
+        frame->stamp_ns -= f_.camera_delay_ns;
+        if (f_.camera_half_size) {  // the top-left quarter: another size, same stride
+            frame->width /= 2;
+            frame->height /= 2;
+        }
+        last_ = frame;
         return frame;
     }
 
@@ -59,6 +78,7 @@ private:
     hs::Simulation& sim_;
     Faults& f_;
     hs::SimCamera inner_;
+    std::optional<hal::Frame> last_;
 };
 
 // Records the largest gap between steering writes, in simulated time.
@@ -92,6 +112,8 @@ public:
     HarshRc(hs::Simulation& sim, Faults& f) noexcept : sim_(sim), f_(f) {}
     [[nodiscard]] hal::RcSample latest() noexcept {
         hal::RcSample s = sim_.rc();
+        if (f_.rc_dropped) s.valid = false;
+        if (f_.steer_stick_us) s.pulse[0] = hal::PulseUs{*f_.steer_stick_us};
         if (f_.throttle_stick_us) s.pulse[1] = hal::PulseUs{*f_.throttle_stick_us};
         if (f_.mode_switch_us && f_.mode_channel < s.pulse.size())
             s.pulse[f_.mode_channel] = hal::PulseUs{*f_.mode_switch_us};
@@ -115,8 +137,24 @@ public:
         if (f_.filters_fail) return hal::Status::kIoError;
         return hal::CanLoopback<512>::set_filters(filters);
     }
+    // Bus-off: what other nodes sent is lost, and nothing goes out.
+    hal::Status receive(hal::CanFrame& out, hal::StampNs timeout_ns) noexcept {
+        sync_state();
+        hal::Status st = hal::CanLoopback<512>::receive(out, timeout_ns);
+        while (f_.can_bus_off && st == hal::Status::kOk)
+            st = hal::CanLoopback<512>::receive(out, timeout_ns);
+        return st;
+    }
+    hal::Status send(const hal::CanFrame& f) noexcept {
+        sync_state();
+        return hal::CanLoopback<512>::send(f);
+    }
 
 private:
+    void sync_state() noexcept {
+        if (f_.can_bus_off && state() != hal::BusState::kBusOff) set_state(hal::BusState::kBusOff);
+        if (!f_.can_bus_off && state() == hal::BusState::kBusOff) set_state(hal::BusState::kActive);
+    }
     Faults& f_;
 };
 
@@ -125,7 +163,9 @@ private:
 class HarshStorage {
 public:
     HarshStorage(const std::string& dir, hs::Simulation& sim, Faults& f) noexcept
-        : sim_(sim), f_(f), inner_(dir, posix::StorageFile::Completion::kInline) {}
+        : sim_(sim), f_(f), inner_(dir, posix::StorageFile::Completion::kInline) {
+        if (f.file_ops) inner_.use_file_ops(*f.file_ops);
+    }
     hal::Status write(std::string_view name, std::span<const std::byte> blob) noexcept {
         if (f_.storage_latency_ns > 0) sim_.advance_to(sim_.now_ns() + f_.storage_latency_ns);
         return store(name, blob);

@@ -75,6 +75,21 @@ TEST(HostSimScenario, BadScenariosAreRefusedWithTheReason) {
     EXPECT_FALSE(parse_scenario(R"({"world":{"roads":[{"id":"a","segments":[["spiral",5]]}]}})",
                                 ".", error));
     EXPECT_NE(error.find("unknown segment"), std::string::npos) << error;
+    // Found by tests/fuzz (fuzz_scenario): a straight of 1e308 m overflowed its sample count
+    // (undefined behaviour); worlds are bounded now, each bound with its reason.
+    for (const char* seg : {R"(["straight",1e308])", R"(["arc",1e9,90])", R"(["arc",5,1e9])"}) {
+        EXPECT_FALSE(parse_scenario(
+            std::string(R"({"world":{"roads":[{"id":"a","segments":[)") + seg + "]}]}}", ".",
+            error));
+        EXPECT_NE(error.find("world.roads[a]"), std::string::npos) << error;
+    }
+    EXPECT_FALSE(parse_scenario(
+        R"({"world":{"roads":[{"id":"a","segments":[)" + std::string(11, ' ') +
+            R"(["straight",2000],["straight",2000],["straight",2000],["straight",2000],)"
+            R"(["straight",2000],["straight",2000],["straight",2000],["straight",2000],)"
+            R"(["straight",2000],["straight",2000],["straight",1]]}]}})",
+        ".", error));
+    EXPECT_NE(error.find("at most 20 km"), std::string::npos) << error;
     EXPECT_FALSE(load_scenario("/nonexistent/x.json", error));
     EXPECT_NE(error.find("cannot open"), std::string::npos);
 }

@@ -216,6 +216,36 @@ TEST(CarConfig, EveryErrorNamesFileLineAndKeyAndChangesNothing) {
     EXPECT_EQ(load_car_config("/nonexistent/car.toml", c), "/nonexistent/car.toml: cannot be read");
 }
 
+// Found by tests/fuzz (fuzz_car_config): text toml++ 3.3 cannot take (an assertion, or
+// __builtin_unreachable) is refused before it reads it, with the line; a comment may still hold
+// any UTF-8.
+TEST(CarConfig, TextTheTomlLibraryCannotTakeIsRefusedWithItsLine) {
+    const struct {
+        std::string text;
+        const char* message;
+    } cases[] = {
+        {std::string("[camera]\nwidth = 3") + '\0' + "\n",
+         "car.toml:2: a control character (byte 0)"},
+        {"[ = 640\n", "car.toml:1: a [table] header needs a name"},
+        {"[camera]\n[[[1]]]\n", "car.toml:2: a [table] header needs a name"},
+        {"[camera]\nwidth = 48\xc9\x96\n", "car.toml:2: a byte above 0x7F outside a comment"},
+        {"[camera]\ndevice = \"/dev/vid\xc3\xa9o\"\n",
+         "car.toml:2: a byte above 0x7F outside a comment"},
+        {"\"\"\"\\\"\\\xce\xa5\"", "car.toml:1: a byte above 0x7F outside a comment"},
+    };
+    for (const auto& k : cases) {
+        CarConfig c = kDefaultCar;
+        const std::string e = parse_car_config(k.text, "car.toml", c);
+        EXPECT_EQ(e.rfind(k.message, 0), 0u) << "got: " << e;
+        EXPECT_EQ(c.camera_width, kDefaultCar.camera_width);
+    }
+    CarConfig c = kDefaultCar;
+    EXPECT_EQ(parse_car_config("# caméra de la voiture, 320 × 240\n[camera] # é\nwidth = 640\n",
+                               "car.toml", c),
+              "");
+    EXPECT_EQ(c.camera_width, 640);
+}
+
 }  // namespace
 }  // namespace solar::linux_car::test
 

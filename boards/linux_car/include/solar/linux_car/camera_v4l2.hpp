@@ -4,6 +4,7 @@
 #pragma once
 
 #include <array>
+#include <cstddef>
 #include <cstdint>
 #include <optional>
 #include <string_view>
@@ -17,6 +18,34 @@ struct CameraConfig {
     hal::PixelFormat format = hal::PixelFormat::kYuyv;
     int fps = 30;
 };
+
+// The frame geometry a driver settled on (VIDIOC_S_FMT's answer), checked: at most
+// kMaxSide pixels a side, a stride of at least a row of pixels (0 means exactly a row).
+struct FrameGeometry {
+    int width = 0, height = 0, stride = 0;
+    hal::PixelFormat format = hal::PixelFormat::kYuyv;
+};
+inline constexpr int kMaxSide = 4096;
+// False (with `why`) when the driver's answer is no frame the car can use: a side of 0 or
+// above kMaxSide, or a stride shorter than a row (or absurdly longer: above 4 rows).
+[[nodiscard]] bool check_geometry(std::uint32_t width, std::uint32_t height,
+                                  std::uint32_t bytes_per_line, hal::PixelFormat format,
+                                  FrameGeometry& out, const char*& why) noexcept;
+
+// What VIDIOC_DQBUF said about a buffer.
+struct DequeuedBuffer {
+    std::uint32_t index = 0, bytesused = 0, flags = 0;
+    std::int64_t tv_sec = 0, tv_usec = 0;
+};
+enum class BufferVerdict : std::uint8_t { kFrame, kSkip };
+// Whether a dequeued buffer is a frame: not flagged bad, not empty, one of the `n_buffers`
+// mapped, and holding a whole image (stride x height) inside both what the driver wrote and
+// what was mapped (`mapped_bytes`). A truncated or oversized one is skipped, never read.
+[[nodiscard]] BufferVerdict judge_buffer(const DequeuedBuffer& b, int n_buffers,
+                                         std::size_t mapped_bytes, const FrameGeometry& g) noexcept;
+// The frame's stamp: the driver's when it is monotonic (V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC),
+// else `now_ns`.
+[[nodiscard]] hal::StampNs buffer_stamp_ns(const DequeuedBuffer& b, hal::StampNs now_ns) noexcept;
 
 class CameraV4l2 {
 public:

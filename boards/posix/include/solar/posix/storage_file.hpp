@@ -12,7 +12,23 @@
 
 #include "solar/hal/interfaces.hpp"
 
+#include <sys/types.h>
+
 namespace solar::posix {
+
+// The system calls StorageFile makes, as a table a test may replace to inject the medium's
+// faults (ENOSPC, EIO, EROFS, a write cut short), as SQLite's test VFS does. kSystemFileOps is
+// the kernel's.
+struct FileOps {
+    int (*open)(const char* path, int flags, mode_t mode) noexcept;
+    ssize_t (*write)(int fd, const void* data, std::size_t n) noexcept;
+    ssize_t (*read)(int fd, void* data, std::size_t n) noexcept;
+    int (*fsync)(int fd) noexcept;
+    int (*close)(int fd) noexcept;
+    int (*rename)(const char* from, const char* to) noexcept;
+    int (*unlink)(const char* path) noexcept;
+};
+extern const FileOps kSystemFileOps;
 
 class StorageFile {
 public:
@@ -43,6 +59,9 @@ public:
     hal::Status rename(std::string_view from, std::string_view to) noexcept;
 
     [[nodiscard]] bool background_active() const noexcept { return worker_.joinable(); }
+    // Replaces the system calls (fault injection); `ops` must outlive the storage. Call while
+    // no write is in flight.
+    void use_file_ops(const FileOps& ops) noexcept { ops_ = &ops; }
 
 private:
     using Path = std::array<char, 4096>;
@@ -52,6 +71,7 @@ private:
     hal::Status replace(std::string_view name, std::span<const std::byte> blob) noexcept;
 
     Path folder_{};
+    const FileOps* ops_ = &kSystemFileOps;
     std::mutex m_;
     std::condition_variable cv_;
     std::thread worker_;

@@ -758,7 +758,8 @@ private:
         const int n = Used > 0 ? Used : gd.n;
         if (n == 0) return;
         const bool divergence = params_.weighting == Weighting::kDivergence;
-        constexpr int kPer = Used > 0 ? std::min(kColumnBatch, kElementBatch / Used) : 0;
+        constexpr int kPer =
+            Used > 0 ? std::min(kColumnBatch, kElementBatch / (Used > 0 ? Used : 1)) : 0;
         const int per = Used > 0 ? kPer : std::min(kColumnBatch, kElementBatch / n);  // columns
         for (int e = 0; e < std::min(v.count, per); ++e)
             prefetch_column(v.index[static_cast<std::size_t>(e)]);
