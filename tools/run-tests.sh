@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The test command (README, Quick start): installs what is missing, then builds and tests
-# host (warnings as errors), host-asan (ASan + UBSan), aarch64 (cross, under qemu-user), mcu
-# (bare-metal Cortex-M3, under qemu-system-arm),
+# host (warnings as errors), host-asan (ASan + UBSan), fuzz (clang's libFuzzer: every fuzz target
+# for seconds, and its regressions), aarch64 (cross, under qemu-user), mcu (bare-metal Cortex-M3,
+# under qemu-system-arm),
 # and checks formatting. Stops at the first failure.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -14,7 +15,7 @@ tools/setup-deps.sh
 step "format (clang-format --dry-run --Werror)"
 git ls-files -z -- '*.hpp' '*.cpp' '*.h' '*.cc' | xargs -0 -r clang-format --dry-run --Werror
 
-for preset in host host-asan aarch64 mcu; do
+for preset in host host-asan fuzz aarch64 mcu; do
   step "configure + build $preset"
   cmake --preset "$preset" >/dev/null
   cmake --build --preset "$preset"

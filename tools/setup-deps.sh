@@ -7,6 +7,7 @@ set -euo pipefail
 packages=(
   build-essential cmake ninja-build pkg-config git
   clang-format clang-tidy
+  clang libclang-rt-14-dev
   libeigen3-dev
   libopencv-dev libopencv-contrib-dev
   libcli11-dev nlohmann-json3-dev libfmt-dev libtomlplusplus-dev

@@ -123,13 +123,19 @@ struct LoopCounters {
     // Frames not used: one the camera had delivered already (its sequence not newer), or one of
     // another size or format than the first (the model's features are the first's).
     std::uint64_t repeated_frames = 0, resized_frames = 0;
-    // RC samples not used: a stick or the mode switch outside 800..2200 µs (a receiver glitch);
-    // the last good sample holds, its age counting towards the RC timeout.
+    // RC samples not used: a receiver glitch (rc_glitch); the last good sample holds, its age
+    // counting towards the RC timeout.
     std::uint64_t rc_glitches = 0;
 };
 
-// Pulses a receiver sends for a real stick or switch position; outside: a glitch.
-inline constexpr std::int32_t kRcPulseMinUs = 800, kRcPulseMaxUs = 2200;
+// A pulse no stick or switch sends: a stick beyond its calibration by more than a quarter of
+// its travel, or a mode switch outside 450..2550 µs (a transmitter at 150 % sends about
+// 730..2270 µs; car.toml accepts stick calibrations within 500..2500).
+[[nodiscard]] constexpr bool rc_glitch(hal::PulseUs p, const hal::PulseCalibration& c) noexcept {
+    const std::int32_t margin = (c.max.us - c.min.us) / 4;
+    return p.us < c.min.us - margin || p.us > c.max.us + margin;
+}
+inline constexpr hal::PulseCalibration kModeSwitchGlitchBounds{{800}, {1500}, {2200}};
 
 struct BootReport {
     ModelReport steer, throttle;
@@ -262,11 +268,10 @@ public:
         receive_can(in, t0);  // first: an RC bridge's pulses arrive over the bus
         const std::size_t mode_ch = d_.rc.mode_channel();  // checked at boot
         hal::RcSample rc = d_.rc.latest();
-        const auto glitch = [](hal::PulseUs p) {
-            return p.us < kRcPulseMinUs || p.us > kRcPulseMaxUs;
-        };
-        if (rc.valid && (glitch(rc.pulse[0]) || glitch(rc.pulse[1]) ||
-                         (mode_ch < rc.pulse.size() && glitch(rc.pulse[mode_ch])))) {
+        if (rc.valid &&
+            (rc_glitch(rc.pulse[0], s_.rc_steer) || rc_glitch(rc.pulse[1], s_.rc_throttle) ||
+             (mode_ch < rc.pulse.size() &&
+              rc_glitch(rc.pulse[mode_ch], kModeSwitchGlitchBounds)))) {
             ++counters_.rc_glitches;
             rc = last_good_rc_;  // its stamp is the good one's: the RC timeout runs on
         } else if (rc.valid) {

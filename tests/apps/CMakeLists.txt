@@ -29,6 +29,11 @@ if(SOLAR_BUILD_TOOLS AND SOLAR_BOARD STREQUAL "host_sim")
     SOURCES drive/test_faults.cpp
     LIBS solar_drive_host_sim
     LABELS unit)
+  # The soak (issue [10]): 10 simulated minutes here; README gives the 10-hour command.
+  solar_add_gtest(NAME test_drive_soak
+    SOURCES drive/test_soak.cpp
+    LIBS solar_drive_host_sim
+    LABELS soak)
   solar_add_gtest(NAME test_drive_alloc
     SOURCES drive/test_drive_alloc.cpp
     LIBS solar_drive_host_sim solar_test_support
@@ -59,9 +64,12 @@ if(SOLAR_BUILD_TOOLS AND SOLAR_BOARD STREQUAL "host_sim")
       PREFIX fixed.)
     add_dependencies(test_drive_alloc_fixed photos)
   endif()
-  solar_add_gtest(NAME test_drive_closed_loop
-    SOURCES drive/test_closed_loop.cpp
-    LIBS solar_drive_host_sim
-    LABELS sim)
-  add_dependencies(test_drive_closed_loop photos)
+  # The closed-loop figures run in host only (the sanitized build would take an hour for them).
+  if(NOT SOLAR_SANITIZE)
+    solar_add_gtest(NAME test_drive_closed_loop
+      SOURCES drive/test_closed_loop.cpp
+      LIBS solar_drive_host_sim
+      LABELS sim)
+    add_dependencies(test_drive_closed_loop photos)
+  endif()
 endif()

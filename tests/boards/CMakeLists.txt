@@ -23,7 +23,7 @@ endif()
 # tree, a PCA9685 register model, recorded evdev streams); the real kernel drivers are met in
 # tests/target.
 solar_add_gtest(NAME test_linux_car
-  SOURCES linux_car/test_servos.cpp linux_car/test_rc_config.cpp
+  SOURCES linux_car/test_servos.cpp linux_car/test_rc_config.cpp linux_car/test_camera_checks.cpp
   LIBS solar::linux_car
   LABELS unit)
 target_compile_definitions(test_linux_car PRIVATE

@@ -43,8 +43,24 @@ struct NoFiles {
     }
 };
 
+// Frames too narrow for the road features (16 of their 32 columns) unless `road`: the learner
+// then neither predicts nor learns, and a step costs microseconds instead of milliseconds (the
+// learner's arithmetic is not what this target fuzzes). One input in 16 drives with road frames,
+// so CAN feedback (a reinforcement) and self-assessment are reached too.
+struct FuzzCamera : hal::FakeCamera<80, 60> {
+    bool road = false;
+    [[nodiscard]] std::optional<hal::Frame> try_latest() noexcept {
+        auto f = FakeCamera::try_latest();
+        if (f && !road) f->width = 16;
+        return f;
+    }
+    [[nodiscard]] std::optional<hal::Frame> wait_latest(hal::StampNs) noexcept {
+        return try_latest();
+    }
+};
+
 struct FuzzBoard {
-    using Camera = hal::FakeCamera<80, 60>;
+    using Camera = FuzzCamera;
     using Servo = hal::FakeServo;
     using Rc = linux_car::RcCanBridge;
     using Can = hal::CanLoopback<1024>;  // a step reads up to DriveLoop::kMaxCanPerStep
@@ -83,8 +99,8 @@ bool within(const hal::PulseCalibration& cal, hal::PulseUs p) {
 static_assert(drive::DriveLoop<FuzzBoard>::kMaxCanPerStep == 1024);
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-    // 1.5 MB of learners: made once, and emptied again only after an input that showed them a
-    // frame (without one nothing in them changes), which keeps the target's speed up.
+    // 1.5 MB of learners: made once, and emptied again only after an input with road frames
+    // (only those reach the learners), which keeps the target's speed up.
     static auto* brain = new drive::Brain();
     static bool brain_used = true;
     if (brain_used) brain->reset();
@@ -94,12 +110,14 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         dev->camera.pixels()[i] = static_cast<std::uint8_t>((i * 37) % 251);
     drive::Settings s;
     s.roi_top_row = 20;
+    dev->camera.road = size > 0 && (data[0] & 15) == 0;
     drive::DriveLoop<FuzzBoard> loop(*dev, *brain, s);
     SOLAR_FUZZ_REQUIRE(loop.boot().ok(), "a board of fakes boots");
     struct Used {
         const drive::DriveLoop<FuzzBoard>& loop;
-        ~Used() { brain_used = loop.counters().frames > 0; }
-    } used{loop};
+        ~Used() { brain_used = loop.counters().frames > 0 && road; }
+        bool road;
+    } used{loop, dev->camera.road};
 
     std::uint8_t bridge_counter = 0, heartbeat_counter = 0, command_counter = 0;
     std::size_t queued = 0;
@@ -152,7 +170,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
             default: {  // a camera period (with jitter), a frame most of the time, one step
                 dev->clock.advance(in.ConsumeIntegralInRange<hal::StampNs>(1, 80) * hal::kNsPerMs);
                 if (in.ConsumeBool()) dev->camera.publish(dev->clock.now_ns());
-                if (++steps > 64) return 0;  // the learner's work per frame is not what is fuzzed
+                if (++steps > 256) return 0;
                 const drive::StepRecord r = loop.step();
                 const auto& cs = dev->servo.calibration(hal::Channel::kSteering);
                 const auto& ct = dev->servo.calibration(hal::Channel::kThrottle);
@@ -165,8 +183,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
                                        std::fabs(r.out_throttle) <= 1,
                                    "outputs are finite and normalised");
                 if (r.mode == Mode::kDisarmed || r.mode == Mode::kFailsafe)
-                    SOLAR_FUZZ_REQUIRE(r.out_throttle == 0.f,
-                                       "no throttle while disarmed or in failsafe");
+                    SOLAR_FUZZ_REQUIRE(
+                        r.out_throttle == 0.f &&
+                            dev->servo.last(hal::Channel::kThrottle).us == ct.centre.us,
+                        "no throttle while disarmed or in failsafe, at the ESC");
                 if (disarm_queued && queued <= drive::DriveLoop<FuzzBoard>::kMaxCanPerStep)
                     SOLAR_FUZZ_REQUIRE(r.mode == Mode::kDisarmed || r.mode == Mode::kFailsafe,
                                        "a disarm heard in a step disarms the car");

@@ -23,12 +23,17 @@ bool same(const CarConfig& a, const CarConfig& b) {
               a.servo[i].cal.max.us == b.servo[i].cal.max.us &&
               a.servo[i].cal.reverse == b.servo[i].cal.reverse &&
               a.servo[i].pca_channel == b.servo[i].pca_channel;
-    return cal && a.camera_device.view() == b.camera_device.view() &&
-           a.camera_width == b.camera_width && a.camera_height == b.camera_height &&
-           a.camera_fps == b.camera_fps && a.camera_format == b.camera_format &&
-           a.roi_top_row == b.roi_top_row && a.servo_kind == b.servo_kind &&
-           a.servo_rate_hz == b.servo_rate_hz && a.i2c_bus == b.i2c_bus &&
-           a.i2c_address == b.i2c_address && a.rc_kind == b.rc_kind &&
+    const auto same_cal = [](const solar::hal::PulseCalibration& x,
+                             const solar::hal::PulseCalibration& y) {
+        return x.min.us == y.min.us && x.centre.us == y.centre.us && x.max.us == y.max.us &&
+               x.reverse == y.reverse;
+    };
+    return cal && same_cal(a.rc_steer, b.rc_steer) && same_cal(a.rc_throttle, b.rc_throttle) &&
+           a.camera_device.view() == b.camera_device.view() && a.camera_width == b.camera_width &&
+           a.camera_height == b.camera_height && a.camera_fps == b.camera_fps &&
+           a.camera_format == b.camera_format && a.roi_top_row == b.roi_top_row &&
+           a.servo_kind == b.servo_kind && a.servo_rate_hz == b.servo_rate_hz &&
+           a.i2c_bus == b.i2c_bus && a.i2c_address == b.i2c_address && a.rc_kind == b.rc_kind &&
            a.gamepad_device.view() == b.gamepad_device.view() &&
            a.rc_mode_channel == b.rc_mode_channel &&
            a.can_interface.view() == b.can_interface.view() &&

@@ -9,6 +9,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <vector>
 
 #include "drive/brain.hpp"
@@ -31,10 +32,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     // The tracker costs ten times what the rest does (its fields are the same size whatever the
     // frame): one input in 32 also goes through it.
     const bool track = in.ConsumeIntegralInRange<int>(0, 31) == 0;
+    // (Up to the car's 320 x 240: every pixel costs a fuzzing run time, and the checks do not
+    // depend on the size but at the edges, which `odd` reaches.)
     const std::uint32_t width = odd ? in.ConsumeIntegralInRange<std::uint32_t>(0, 5000)
-                                    : 8 * in.ConsumeIntegralInRange<std::uint32_t>(1, 80);
+                                    : 8 * in.ConsumeIntegralInRange<std::uint32_t>(1, 40);
     const std::uint32_t height = odd ? in.ConsumeIntegralInRange<std::uint32_t>(0, 5000)
-                                     : 8 * in.ConsumeIntegralInRange<std::uint32_t>(1, 60);
+                                     : 8 * in.ConsumeIntegralInRange<std::uint32_t>(1, 30);
     const auto format = static_cast<hal::PixelFormat>(in.ConsumeIntegralInRange<int>(0, 2));
     const std::uint32_t bpl = in.ConsumeBool() ? 0 : in.ConsumeIntegral<std::uint32_t>() % 20000;
     linux_car::FrameGeometry g;
@@ -54,8 +57,14 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     const int n_buffers = in.ConsumeIntegralInRange<int>(0, 4);
     b.flags = (in.ConsumeBool() ? kStampMonotonic : 0) |
               (in.ConsumeIntegralInRange<int>(0, 7) == 0 ? kFlagError : 0);
-    b.tv_sec = in.ConsumeIntegral<std::int64_t>();
-    b.tv_usec = in.ConsumeIntegral<std::int64_t>();
+    // Stamps: any, and often the edges (where the nanoseconds would overflow).
+    constexpr std::int64_t kEdges[] = {
+        0,       -1,        9'000'000'000, 9'000'000'001, 9'223'372'036,
+        999'999, 1'000'000, INT64_MAX,     INT64_MIN};
+    b.tv_sec = in.ConsumeBool() ? kEdges[in.ConsumeIntegralInRange<std::size_t>(0, 8)]
+                                : in.ConsumeIntegral<std::int64_t>();
+    b.tv_usec = in.ConsumeBool() ? kEdges[in.ConsumeIntegralInRange<std::size_t>(0, 8)]
+                                 : in.ConsumeIntegral<std::int64_t>();
     // Mapped and written: usually the whole image, sometimes short or long by a little.
     const auto near = [&](std::size_t n) {
         const int how = in.ConsumeIntegralInRange<int>(0, 3);
@@ -75,8 +84,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
 
     std::vector<std::uint8_t> pixels(mapped);
     const std::vector<std::uint8_t> rest = in.ConsumeRemainingBytes<std::uint8_t>();
-    for (std::size_t i = 0; i < pixels.size(); ++i)
-        pixels[i] = rest.empty() ? static_cast<std::uint8_t>(i) : rest[i % rest.size()];
+    for (std::size_t i = 0; i < pixels.size(); i += std::max<std::size_t>(rest.size(), 1))
+        std::memcpy(pixels.data() + i, rest.empty() ? pixels.data() : rest.data(),
+                    rest.empty() ? 0 : std::min(rest.size(), pixels.size() - i));
     const hal::Frame frame{pixels.data(), g.width, g.height, g.stride, format, stamp, 1};
     const features::ImageView view = drive::frame_view(frame);
     (void)brain->features.compute(view, static_cast<int>(rest.size() % 200));

@@ -5,6 +5,9 @@ solar_add_gtest(NAME test_cli
 target_compile_definitions(test_cli PRIVATE SOLAR_CLI="$<TARGET_FILE:solar>")
 add_dependencies(test_cli solar)
 
+# The CLI's long runs (label sim) are tested in host; under the sanitizers its text input is
+# fuzzed (tests/fuzz) and its unit tests run.
+if(NOT SOLAR_SANITIZE)
 solar_add_gtest(NAME test_experiments
   SOURCES test_experiments.cpp
   LIBS nlohmann_json::nlohmann_json
@@ -13,6 +16,7 @@ target_compile_definitions(test_experiments PRIVATE SOLAR_CLI="$<TARGET_FILE:sol
 add_dependencies(test_experiments solar)
 if(TARGET solar-drive-fixed)
   add_dependencies(test_experiments solar-drive-fixed)
+endif()
 endif()
 
 # `solar bench peers --tiny`: every peer's code path, the CNN's included (label sim: about a
@@ -29,12 +33,14 @@ endif()
 
 # `solar bench track --tiny` (every tracker on 20 frames of each sequence) and `solar track`
 # (label sim: about 25 s).
-solar_add_gtest(NAME test_track_cli
-  SOURCES test_track.cpp
-  LIBS nlohmann_json::nlohmann_json opencv_core opencv_imgcodecs opencv_videoio
-  LABELS sim)
-target_compile_definitions(test_track_cli PRIVATE SOLAR_CLI="$<TARGET_FILE:solar>")
-add_dependencies(test_track_cli solar photos)
+if(NOT SOLAR_SANITIZE)
+  solar_add_gtest(NAME test_track_cli
+    SOURCES test_track.cpp
+    LIBS nlohmann_json::nlohmann_json opencv_core opencv_imgcodecs opencv_videoio
+    LABELS sim)
+  target_compile_definitions(test_track_cli PRIVATE SOLAR_CLI="$<TARGET_FILE:solar>")
+  add_dependencies(test_track_cli solar photos)
+endif()
 
 # VOT's supervised protocol of `solar bench track` with a scripted tracker.
 solar_add_gtest(NAME test_vot

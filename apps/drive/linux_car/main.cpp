@@ -141,6 +141,7 @@ int main(int argc, char** argv) {
     std::uint32_t camera_reopens = dev.camera.reopens();
     solar::hal::BusState bus_state = dev.can.state();
     solar::hal::StampNs last_frame_ns = dev.clock.now_ns();
+    bool said_resized = false;
     for (long long step = 0; !g_stop && (max_steps == 0 || step < max_steps); ++step) {
         const drive::StepRecord r = loop.step();
         const double t_s = static_cast<double>(r.stamp_ns) * 1e-9;
@@ -184,6 +185,14 @@ int main(int argc, char** argv) {
             std::fflush(stdout);
         }
         if (r.have_frame) last_frame_ns = loop.frame()->stamp_ns;
+        if (loop.counters().resized_frames > 0 && !said_resized) {
+            said_resized = true;
+            std::printf(
+                "solar-drive: %.3f s the camera's frames are %dx%d now, not the size the "
+                "car started with: it will not drive on them (restart to adopt it)\n",
+                t_s, dev.camera.width(), dev.camera.height());
+            std::fflush(stdout);
+        }
     }
     dev.watchdog.systemd().send("STOPPING=1");
     const auto& n = loop.counters();

@@ -5,6 +5,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <numbers>
 #include <sstream>
@@ -225,6 +226,21 @@ Obstacle read_obstacle(const json& j, const Scenario& sc, const std::string& whe
     return o;
 }
 
+// A whole number in [lo, hi] under `key` (or `fallback` when absent); a fraction, or a number
+// beyond the range, is refused: converting it would be undefined behaviour (found by tests/fuzz).
+long long whole(const json& obj, const char* key, long long fallback, long long lo, long long hi,
+                const std::string& where) {
+    if (!obj.contains(key)) return fallback;
+    const json& v = obj.at(key);
+    if (v.is_number_unsigned() &&
+        v.get<unsigned long long>() <= static_cast<unsigned long long>(hi))
+        return static_cast<long long>(v.get<unsigned long long>());
+    if (v.is_number_integer() && !v.is_number_unsigned() && v.get<long long>() >= lo &&
+        v.get<long long>() <= hi)
+        return v.get<long long>();
+    fail(where, "must be a whole number in " + std::to_string(lo) + ".." + std::to_string(hi));
+}
+
 Scenario parse(const json& j, const std::string& base_dir) {
     Scenario sc;
     sc.name = j.value("name", std::string("unnamed"));
@@ -233,7 +249,8 @@ Scenario parse(const json& j, const std::string& base_dir) {
     if (!sc.kind.empty() && sc.kind != "road" && sc.kind != "texture" && sc.kind != "split" &&
         sc.kind != "obstacle" && sc.kind != "person" && sc.kind != "lighting")
         fail("kind", "must be road, texture, split, obstacle, person or lighting");
-    sc.seed = j.value("seed", 1ULL);
+    sc.seed = static_cast<unsigned long long>(
+        whole(j, "seed", 1, 0, std::numeric_limits<long long>::max(), "seed"));
     sc.duration_s = j.value("duration_s", 60.0);
     const json& w = j.at("world");
     if (w.contains("materials"))
@@ -302,8 +319,8 @@ Scenario parse(const json& j, const std::string& base_dir) {
     if (j.contains("camera")) {
         const json& c = j.at("camera");
         CameraSpec& cam = sc.camera;
-        cam.width = c.value("width", cam.width);
-        cam.height = c.value("height", cam.height);
+        cam.width = static_cast<int>(whole(c, "width", cam.width, 16, 1920, "camera.width"));
+        cam.height = static_cast<int>(whole(c, "height", cam.height, 12, 1080, "camera.height"));
         cam.height_m = c.value("height_m", cam.height_m);
         cam.pitch_rad = c.value("pitch_deg", cam.pitch_rad / kDeg) * kDeg;
         cam.hfov_rad = c.value("hfov_deg", cam.hfov_rad / kDeg) * kDeg;

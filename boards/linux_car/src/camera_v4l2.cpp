@@ -68,8 +68,10 @@ BufferVerdict judge_buffer(const DequeuedBuffer& b, int n_buffers, std::size_t m
 hal::StampNs buffer_stamp_ns(const DequeuedBuffer& b, hal::StampNs now_ns) noexcept {
     if ((b.flags & V4L2_BUF_FLAG_TIMESTAMP_MASK) != V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC)
         return now_ns;
-    if (b.tv_sec < 0 || b.tv_sec > 1'000'000'000'000LL || b.tv_usec < 0 || b.tv_usec >= 1'000'000)
-        return now_ns;  // a stamp no clock gives: the driver's bug, not a time
+    // A stamp no monotonic clock gives (negative, beyond 285 years of uptime, where the
+    // nanoseconds would overflow, or microseconds of a second): the driver's bug, not a time.
+    if (b.tv_sec < 0 || b.tv_sec > 9'000'000'000LL || b.tv_usec < 0 || b.tv_usec >= 1'000'000)
+        return now_ns;
     return b.tv_sec * hal::kNsPerS + b.tv_usec * 1000;
 }
 

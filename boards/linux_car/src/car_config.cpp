@@ -451,6 +451,7 @@ std::string parse_car_config(std::string_view text, const std::string& name, Car
     // header whose name starts with neither a bare-key character nor a quote ("[ = 1", "[[["):
     // its parser assumes it does (marzer/tomlplusplus#301: an abort in a debug build, undefined
     // behaviour in a release one). Both are refused here, before it sees the text.
+    if (text.substr(0, 3) == "\xEF\xBB\xBF") text.remove_prefix(3);  // a UTF-8 byte order mark
     std::string clean;
     if (const std::string why = unparseable_by_tomlplusplus(text, clean); !why.empty())
         return name + ":" + why;

@@ -13,79 +13,13 @@
 #include <random>
 #include <vector>
 
+#include "faulty_medium.hpp"
 #include "harsh_board.hpp"
-#include "solar/posix/storage_file.hpp"
 
 namespace solar::drive::test {
 namespace {
 
 constexpr hal::StampNs kMs = hal::kNsPerMs;
-
-// ---- the medium: StorageFile's system calls, failing as told -------------------------------
-
-enum class FailAt : std::uint8_t { kNone, kOpenForWriting, kWrite, kFsync, kRename };
-struct Medium {
-    FailAt at = FailAt::kNone;
-    int error = 0;               // the errno of the failing call
-    long long cut_at_byte = -1;  // a power cut after this many bytes written (-1: none)
-    long long written = 0;
-    bool dead = false;  // after the cut: every call fails until the next boot
-};
-Medium g_medium;  // FileOps are plain function pointers: the plan is global
-
-int fail_with(int e) noexcept {
-    errno = e;
-    return -1;
-}
-
-const posix::FileOps kFaultyOps{
-    [](const char* path, int flags, mode_t mode) noexcept {
-        if (g_medium.dead) return fail_with(EIO);
-        if (g_medium.at == FailAt::kOpenForWriting && (flags & O_WRONLY))
-            return fail_with(g_medium.error);
-        return posix::kSystemFileOps.open(path, flags, mode);
-    },
-    [](int fd, const void* data, std::size_t n) noexcept -> ssize_t {
-        if (g_medium.dead) return fail_with(EIO);
-        if (g_medium.at == FailAt::kWrite) return fail_with(g_medium.error);
-        if (g_medium.cut_at_byte >= 0) {
-            const long long left = g_medium.cut_at_byte - g_medium.written;
-            if (left <= 0) {
-                g_medium.dead = true;
-                return fail_with(EIO);
-            }
-            n = std::min<std::size_t>(n, static_cast<std::size_t>(left));
-        }
-        const ssize_t w = posix::kSystemFileOps.write(fd, data, n);
-        if (w > 0) g_medium.written += w;
-        // The power goes right after the last byte that made it.
-        if (g_medium.cut_at_byte >= 0 && g_medium.written >= g_medium.cut_at_byte)
-            g_medium.dead = true;
-        return w;
-    },
-    [](int fd, void* data, std::size_t n) noexcept -> ssize_t {
-        if (g_medium.dead) return fail_with(EIO);
-        return posix::kSystemFileOps.read(fd, data, n);
-    },
-    [](int fd) noexcept {
-        if (g_medium.dead) return fail_with(EIO);
-        if (g_medium.at == FailAt::kFsync) return fail_with(g_medium.error);
-        return posix::kSystemFileOps.fsync(fd);
-    },
-    [](int fd) noexcept {
-        const int r = posix::kSystemFileOps.close(fd);  // the descriptor goes whatever happened
-        return g_medium.dead ? fail_with(EIO) : r;
-    },
-    [](const char* from, const char* to) noexcept {
-        if (g_medium.dead) return fail_with(EIO);
-        if (g_medium.at == FailAt::kRename) return fail_with(g_medium.error);
-        return posix::kSystemFileOps.rename(from, to);
-    },
-    [](const char* path) noexcept {
-        if (g_medium.dead) return fail_with(EIO);
-        return posix::kSystemFileOps.unlink(path);
-    },
-};
 
 // ---- driving ---------------------------------------------------------------------------------
 
@@ -359,9 +293,10 @@ TEST(Faults, BusOffLosesTheHeartbeatAndFailsafesInTime) {
 
 // ---- the RC receiver -------------------------------------------------------------------------
 
-// No signal: failsafe (RC lost) within 100 ms. Glitches (a stick or the switch outside
-// 800..2200 µs) are not the person's: the last good sample holds, nothing is learned from them,
-// and glitches that go on are a lost RC within 100 ms of the timeout from the last good sample.
+// No signal: failsafe (RC lost) within 100 ms. Glitches (a stick beyond its calibration by more
+// than a quarter of its travel, the switch outside 450..2550 µs) are not the person's: the last
+// good sample holds, nothing is learned from them, and glitches that go on are a lost RC within 100
+// ms of the timeout from the last good sample.
 TEST(Faults, RcDropoutsFailsafeAndGlitchesAreNotThePersons) {
     const std::string dir = temp_dir("rc");
     HarshCar car("loop", {}, 1e9, dir);
@@ -399,6 +334,21 @@ TEST(Faults, RcDropoutsFailsafeAndGlitchesAreNotThePersons) {
     EXPECT_EQ(car.run_until(car.dev->sim.now_s() + 0.1).mode, Mode::kTeach);
     const std::uint64_t saved = disarm(car);
     EXPECT_EQ(lessons_loaded(dir), static_cast<long long>(saved));
+}
+
+// A transmitter with wide end points (700..2300 µs, car.toml's rc.steer_us) at full stick is the
+// person, not a glitch.
+TEST(Faults, WideEndPointsAreNoGlitch) {
+    HarshCar car("loop", {}, 1e9, temp_dir("wide"), 30, [](Settings& s) {
+        s.rc_steer = {{700}, {1500}, {2300}};
+    });
+    car.run_until(3);
+    ASSERT_EQ(car.last.mode, Mode::kTeach);
+    car.faults.steer_stick_us = 2290;
+    const StepRecord r = car.run_until(car.dev->sim.now_s() + 0.5);
+    EXPECT_EQ(r.mode, Mode::kTeach);
+    EXPECT_NEAR(r.stick_steer, 0.9875f, 1e-3f);
+    EXPECT_EQ(car.loop->counters().rc_glitches, 0u);
 }
 
 // ---- the clock ---------------------------------------------------------------------------------

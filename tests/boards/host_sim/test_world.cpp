@@ -90,6 +90,17 @@ TEST(HostSimScenario, BadScenariosAreRefusedWithTheReason) {
             R"(["straight",2000],["straight",2000],["straight",1]]}]}})",
         ".", error));
     EXPECT_NE(error.find("at most 20 km"), std::string::npos) << error;
+    // ... and a seed or a camera size that is no whole number of its range (converting 1e128 to
+    // an integer was undefined behaviour).
+    const std::string road = R"("world":{"roads":[{"id":"a","segments":[["straight",5]]}]})";
+    for (const char* bad : {R"("seed":1.2e128,)", R"("seed":-1,)", R"("seed":2.5,)",
+                            R"("camera":{"width":1e300},)", R"("camera":{"height":64.5},)"}) {
+        EXPECT_FALSE(parse_scenario(std::string("{") + bad + road + "}", ".", error)) << bad;
+        EXPECT_NE(error.find("must be a whole number"), std::string::npos) << error;
+    }
+    EXPECT_TRUE(parse_scenario(R"({"seed":7,"camera":{"width":320,"height":240},)" + road + "}",
+                               ".", error))
+        << error;
     EXPECT_FALSE(load_scenario("/nonexistent/x.json", error));
     EXPECT_NE(error.find("cannot open"), std::string::npos);
 }

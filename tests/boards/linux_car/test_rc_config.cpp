@@ -244,6 +244,9 @@ TEST(CarConfig, TextTheTomlLibraryCannotTakeIsRefusedWithItsLine) {
                                "car.toml", c),
               "");
     EXPECT_EQ(c.camera_width, 640);
+    c = kDefaultCar;  // a byte order mark, as Windows' Notepad writes it, is no error
+    EXPECT_EQ(parse_car_config("\xEF\xBB\xBF[camera]\nwidth = 480\n", "car.toml", c), "");
+    EXPECT_EQ(c.camera_width, 480);
 }
 
 }  // namespace
