@@ -73,6 +73,9 @@ inline const posix::FileOps kFaultyOps{
     },
     [](const char* path) noexcept {
         if (g_medium.dead) return fail_with(EIO);
+        // A read-only file system refuses to remove files as well as to create them.
+        if (g_medium.at == FailAt::kOpenForWriting && g_medium.error == EROFS)
+            return fail_with(EROFS);
         return posix::kSystemFileOps.unlink(path);
     },
 };

@@ -11,6 +11,7 @@
 #include <cerrno>
 #include <cstring>
 #include <random>
+#include <thread>
 #include <vector>
 
 #include "faulty_medium.hpp"
@@ -113,6 +114,34 @@ TEST(Faults, AFailingMediumNeverCostsTheLastGoodModel) {
         EXPECT_EQ(car.loop->counters().saves, 1u);
         EXPECT_GT(more, good);
         EXPECT_EQ(lessons_loaded(dir), static_cast<long long>(more));
+    }
+}
+
+// The car's storage writes in the background (Completion::kBackground): a failing medium there
+// is the same, its result known by polling, the old file kept, and the next write succeeds.
+TEST(Faults, TheBackgroundWriterReportsAFailingMediumAndKeepsTheOldFile) {
+    const std::string dir = temp_dir("background");
+    const std::vector<std::byte> old_file(4096, std::byte{1}), new_file(8192, std::byte{2});
+    std::vector<std::byte> back(16384);
+    for (const int error : {ENOSPC, EIO, EROFS}) {
+        posix::StorageFile disk(dir, posix::StorageFile::Completion::kBackground);
+        ASSERT_TRUE(disk.background_active());
+        ASSERT_EQ(disk.write("m.model", old_file), hal::Status::kOk);
+        g_medium = {error == EROFS ? FailAt::kOpenForWriting : FailAt::kWrite, error};
+        disk.use_file_ops(kFaultyOps);
+        ASSERT_EQ(disk.begin_write("m.model", new_file), hal::Status::kOk);
+        hal::Status st = hal::Status::kNotReady;
+        while ((st = disk.poll_write()) == hal::Status::kNotReady) std::this_thread::yield();
+        EXPECT_EQ(st, hal::Status::kIoError) << "errno " << error;
+        std::size_t n = 0;
+        ASSERT_EQ(disk.read("m.model", back, n), hal::Status::kOk);
+        EXPECT_EQ(n, old_file.size()) << "errno " << error;
+        g_medium = {};
+        ASSERT_EQ(disk.begin_write("m.model", new_file), hal::Status::kOk);
+        while ((st = disk.poll_write()) == hal::Status::kNotReady) std::this_thread::yield();
+        EXPECT_EQ(st, hal::Status::kOk);
+        ASSERT_EQ(disk.read("m.model", back, n), hal::Status::kOk);
+        EXPECT_EQ(n, new_file.size());
     }
 }
 
