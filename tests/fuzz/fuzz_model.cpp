@@ -68,23 +68,21 @@ void model_round_trip(std::span<const std::byte> in) {
     SOLAR_FUZZ_REQUIRE(save(b->learner) == once, "and saves to the same bytes");
 }
 
-void regression_round_trip(std::span<const std::byte> in) {
-    static auto* a = new Regression();
-    static auto* b = new Regression();
-    if (learn::load_regression(*a, in) != learn::LoadError::kOk) return;
-    const Bytes once = save(*a);
-    SOLAR_FUZZ_REQUIRE(learn::load_regression(*b, once) == learn::LoadError::kOk,
-                       "what a regression saves loads again");
-    SOLAR_FUZZ_REQUIRE(save(*b) == once, "and saves to the same bytes");
+learn::LoadError load(Regression& r, std::span<const std::byte> in) {
+    return learn::load_regression(r, in);
+}
+learn::LoadError load(Familiarity& f, std::span<const std::byte> in) {
+    return learn::load_familiarity(f, in);
 }
 
-void familiarity_round_trip(std::span<const std::byte> in) {
-    static auto* a = new Familiarity();
-    static auto* b = new Familiarity();
-    if (learn::load_familiarity(*a, in) != learn::LoadError::kOk) return;
+// The regressions' and the familiarity's files: load, save, load again, the same bytes.
+template <class Part>
+void part_round_trip(std::span<const std::byte> in) {
+    static auto* a = new Part();
+    static auto* b = new Part();
+    if (load(*a, in) != learn::LoadError::kOk) return;
     const Bytes once = save(*a);
-    SOLAR_FUZZ_REQUIRE(learn::load_familiarity(*b, once) == learn::LoadError::kOk,
-                       "what a familiarity saves loads again");
+    SOLAR_FUZZ_REQUIRE(load(*b, once) == learn::LoadError::kOk, "what a part saves loads again");
     SOLAR_FUZZ_REQUIRE(save(*b) == once, "and saves to the same bytes");
 }
 
@@ -168,11 +166,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
             break;
         case 3:
             if (stamp) stamp_crc(file);
-            regression_round_trip(file);
+            part_round_trip<Regression>(file);
             break;
         case 4:
             if (stamp) stamp_crc(file);
-            familiarity_round_trip(file);
+            part_round_trip<Familiarity>(file);
             break;
         default: {  // the car's pair file: its parts, each read by its reader
             const drive::PairParts parts = drive::split_models(file);
@@ -187,8 +185,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
                     stamp_crc({file.data() + (part.data() - file.data()), part.size()});
             model_round_trip<float>(parts.steer);
             model_round_trip<float>(parts.throttle);
-            regression_round_trip(parts.regression);
-            familiarity_round_trip(parts.familiarity);
+            part_round_trip<Regression>(parts.regression);
+            part_round_trip<Familiarity>(parts.familiarity);
             break;
         }
     }
