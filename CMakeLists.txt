@@ -30,6 +30,7 @@ include(SolarWarnings)
 # Math functions here never set errno (nothing reads it), so the compiler may inline and
 # vectorise sqrt, which stays exact: the learner's batched roots (qhebb.hpp) rely on it for speed.
 add_compile_options(-fno-math-errno)
+include(SolarHostIsa)
 
 if(SOLAR_CORE_ONLY)
   # A microcontroller: core, the MPS2 AN385 board and its programs, tested under

@@ -55,6 +55,9 @@ void no_allocation_over_ten_thousand_steps(const std::string& scenario, bool fol
             c.counter = counter++ & 15;
             car.dev->can.inject(can::pack(c));
         }
+        // The safety driver takes the stick for a second, whether or not the car errs there.
+        if (i == 4000) car.faults.steer_stick_us = 1250;
+        if (i == 4030) car.faults.steer_stick_us.reset();
         if (i == 6000) car.dev->sim.set_camera_stalled(true);  // a dead camera: failsafe
         if (i == 6010) car.dev->sim.set_camera_stalled(false);
         if (i == 6050) car.faults.mode_switch_us = 1000;  // the person re-arms: low, then auto

@@ -1,0 +1,31 @@
+# The instruction set a native x86-64 build compiles for. A native build runs where it is built
+# (its tests, the simulator, the benchmarks), so by default it uses that machine's vector units,
+# as libtorch and OpenCV choose theirs at run time: x86-64-v3 (AVX2, FMA: a float packet of 8,
+# so one steering column of 7 or 8 channels is one packet) when /proc/cpuinfo lists all of that
+# level's features, the x86-64 baseline (SSE2) otherwise. SOLAR_HOST_ISA=baseline builds for any
+# x86-64 (a binary to copy to another machine); any other value is passed as -march. Cross
+# builds (aarch64: NEON; the Cortex-M3) are left alone.
+set(SOLAR_HOST_ISA "auto" CACHE STRING
+    "x86-64 level of a native build: auto (this machine's: x86-64-v3 or baseline), baseline, or an -march value")
+if(CMAKE_CROSSCOMPILING OR NOT CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64)$")
+  return()
+endif()
+set(_solar_isa "${SOLAR_HOST_ISA}")
+if(_solar_isa STREQUAL "auto")
+  set(_solar_isa baseline)
+  if(EXISTS /proc/cpuinfo)
+    file(STRINGS /proc/cpuinfo _solar_flags REGEX "^flags" LIMIT_COUNT 1)
+    set(_solar_isa x86-64-v3)
+    # x86-64-v3's features as the kernel names them, but LZCNT: a virtual machine may not list
+    # it (abm) and still have it, as every CPU with AVX2 does.
+    foreach(_f avx avx2 bmi1 bmi2 f16c fma movbe xsave)
+      if(NOT " ${_solar_flags} " MATCHES " ${_f} ")
+        set(_solar_isa baseline)
+      endif()
+    endforeach()
+  endif()
+endif()
+if(NOT _solar_isa STREQUAL "baseline")
+  add_compile_options(-march=${_solar_isa})
+endif()
+message(STATUS "solar: instruction set ${_solar_isa} (SOLAR_HOST_ISA=${SOLAR_HOST_ISA})")
