@@ -46,7 +46,9 @@ struct NoFiles {
 // Frames too narrow for the road features (16 of their 32 columns) unless `road`: the learner
 // then neither predicts nor learns, and a step costs microseconds instead of milliseconds (the
 // learner's arithmetic is not what this target fuzzes). One input in 16 drives with road frames,
-// so CAN feedback (a reinforcement) and self-assessment are reached too.
+// so CAN feedback (a reinforcement) and self-assessment are reached too: chosen by a hash of the
+// whole input (chosen by its first byte, road inputs filled the corpus, since the loop's learning
+// code is covered, and the learner took most of the time).
 struct FuzzCamera : hal::FakeCamera<80, 60> {
     bool road = false;
     [[nodiscard]] std::optional<hal::Frame> try_latest() noexcept {
@@ -110,7 +112,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         dev->camera.pixels()[i] = static_cast<std::uint8_t>((i * 37) % 251);
     drive::Settings s;
     s.roi_top_row = 20;
-    dev->camera.road = size > 0 && (data[0] & 15) == 0;
+    dev->camera.road = (fuzz::input_hash(data, size) >> 28) == 0;
     drive::DriveLoop<FuzzBoard> loop(*dev, *brain, s);
     SOLAR_FUZZ_REQUIRE(loop.boot().ok(), "a board of fakes boots");
     struct Used {

@@ -29,9 +29,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     FuzzedDataProvider in(data, size);
     // Mostly the sizes a camera offers, sometimes anything.
     const bool odd = in.ConsumeIntegralInRange<int>(0, 3) == 0;
-    // The tracker costs ten times what the rest does (its fields are the same size whatever the
-    // frame): one input in 32 also goes through it.
-    const bool track = in.ConsumeIntegralInRange<int>(0, 31) == 0;
+    // The tracker costs some 300 times what the rest does in this build (its fields are the same
+    // size whatever the frame; Eigen's small fixed-size loops are not inlined under the
+    // sanitizers): one input in 256 also goes through it, chosen by a hash of the whole input
+    // (chosen by a byte, tracked inputs filled the corpus, since the follower's code is covered,
+    // and the tracker took 90 % of the time).
+    const bool track = (fuzz::input_hash(data, size) >> 24) == 0;
     // (Up to the car's 320 x 240: every pixel costs a fuzzing run time, and the checks do not
     // depend on the size but at the edges, which `odd` reaches.)
     const std::uint32_t width = odd ? in.ConsumeIntegralInRange<std::uint32_t>(0, 5000)
