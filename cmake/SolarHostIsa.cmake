@@ -1,12 +1,12 @@
 # The instruction set a native x86-64 build compiles for. A native build runs where it is built
 # (its tests, the simulator, the benchmarks), so by default it uses that machine's vector units,
 # as libtorch and OpenCV choose theirs at run time: x86-64-v3 (AVX2, FMA: a float packet of 8,
-# so one steering column of 7 or 8 channels is one packet) when /proc/cpuinfo lists all of that
-# level's features, the x86-64 baseline (SSE2) otherwise. SOLAR_HOST_ISA=baseline builds for any
-# x86-64 (a binary to copy to another machine); any other value is passed as -march. Cross
-# builds (aarch64: NEON; the Cortex-M3) are left alone.
+# so a steering column of 15 channels is two packets, not four) when /proc/cpuinfo lists all of
+# that level's features, the x86-64 baseline (SSE2) otherwise. SOLAR_HOST_ISA=baseline builds
+# for any x86-64 (a binary to copy to another machine); any other value is passed as -march.
+# Cross builds (aarch64: NEON; the Cortex-M3) are left alone.
 set(SOLAR_HOST_ISA "auto" CACHE STRING
-    "x86-64 level of a native build: auto (this machine's: x86-64-v3 or baseline), baseline, or an -march value")
+    "x86-64 level of a native build: auto (x86-64-v3 if this machine has it), baseline, or -march")
 if(CMAKE_CROSSCOMPILING OR NOT CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64)$")
   return()
 endif()
