@@ -16,8 +16,9 @@ if(_solar_isa STREQUAL "auto")
   if(EXISTS /proc/cpuinfo)
     file(STRINGS /proc/cpuinfo _solar_flags REGEX "^flags" LIMIT_COUNT 1)
     set(_solar_isa x86-64-v3)
-    # x86-64-v3's features as the kernel names them, but LZCNT: a virtual machine may not list
-    # it (abm) and still have it, as every CPU with AVX2 does.
+    # x86-64-v3's own features as the kernel names them (v2's come with any CPU that has these),
+    # but LZCNT: a virtual machine may not list it (abm) and still have it, as every CPU with
+    # AVX2 does.
     foreach(_f avx avx2 bmi1 bmi2 f16c fma movbe xsave)
       if(NOT " ${_solar_flags} " MATCHES " ${_f} ")
         set(_solar_isa baseline)
@@ -25,7 +26,13 @@ if(_solar_isa STREQUAL "auto")
     endforeach()
   endif()
 endif()
+set_property(CACHE SOLAR_HOST_ISA PROPERTY STRINGS auto baseline x86-64-v2 x86-64-v3 native)
 if(NOT _solar_isa STREQUAL "baseline")
+  include(CheckCXXCompilerFlag)
+  check_cxx_compiler_flag(-march=${_solar_isa} SOLAR_HOST_ISA_WORKS_${_solar_isa})
+  if(NOT SOLAR_HOST_ISA_WORKS_${_solar_isa})
+    message(FATAL_ERROR "SOLAR_HOST_ISA=${SOLAR_HOST_ISA}: the compiler refuses -march=${_solar_isa}")
+  endif()
   add_compile_options(-march=${_solar_isa})
 endif()
 message(STATUS "solar: instruction set ${_solar_isa} (SOLAR_HOST_ISA=${SOLAR_HOST_ISA})")

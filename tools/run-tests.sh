@@ -17,7 +17,9 @@ git ls-files -z -- '*.hpp' '*.cpp' '*.h' '*.cc' | xargs -0 -r clang-format --dry
 
 for preset in host host-asan fuzz aarch64 mcu; do
   step "configure + build $preset"
-  cmake --preset "$preset" >/dev/null
+  mkdir -p build
+  cmake --preset "$preset" >"build/configure-$preset.log" || { cat "build/configure-$preset.log"; exit 1; }
+  grep -h -- '-- solar:' "build/configure-$preset.log" || true  # the instruction set, the sanitizers
   cmake --build --preset "$preset"
   step "ctest $preset"
   ctest --preset "$preset"

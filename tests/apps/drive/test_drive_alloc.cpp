@@ -20,7 +20,8 @@ namespace {
 Follower g_follower;  // 1.2 MB of tracker: static storage, as on the car
 
 void no_allocation_over_ten_thousand_steps(const std::string& scenario, bool follow = false) {
-    // Handed over early (20 s of teaching), so the safety driver overrides now and then.
+    // Handed over early (20 s of teaching): the car drives itself, and the safety driver takes
+    // the stick (below) besides any override the car's errors bring.
     HarshCar car(
         scenario, {}, 20, temp_dir("harsh"), 30,
         [&](Settings& s) {
@@ -55,9 +56,10 @@ void no_allocation_over_ten_thousand_steps(const std::string& scenario, bool fol
             c.counter = counter++ & 15;
             car.dev->can.inject(can::pack(c));
         }
-        // The safety driver takes the stick for a second, whether or not the car errs there.
-        if (i == 4000) car.faults.steer_stick_us = 1250;
-        if (i == 4030) car.faults.steer_stick_us.reset();
+        // The safety driver takes the stick for a second (at 5 m/s allowed), whether or not the
+        // car errs there: an override at once.
+        if (i == 4100) car.faults.steer_stick_us = 1250;
+        if (i == 4130) car.faults.steer_stick_us.reset();
         if (i == 6000) car.dev->sim.set_camera_stalled(true);  // a dead camera: failsafe
         if (i == 6010) car.dev->sim.set_camera_stalled(false);
         if (i == 6050) car.faults.mode_switch_us = 1000;  // the person re-arms: low, then auto
@@ -72,6 +74,9 @@ void no_allocation_over_ten_thousand_steps(const std::string& scenario, bool fol
         for (const hal::CanFrame& f : car.loop->can_sent()) rec.can(f, true);
         Eigen::internal::set_is_malloc_allowed(true);
         allocations += scope.count();
+        if (i == 4100) {
+            EXPECT_EQ(r.mode, Mode::kOverride) << "the stick taken in auto";
+        }
         seen_auto |= r.mode == Mode::kAutoFull;
         seen_override |= r.mode == Mode::kOverride;
         seen_failsafe |= r.mode == Mode::kFailsafe;
