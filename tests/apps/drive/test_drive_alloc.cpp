@@ -41,6 +41,8 @@ void no_allocation_over_ten_thousand_steps(const std::string& scenario, bool fol
     const std::uint64_t saves_before = car.loop->counters().saves;
     std::size_t allocations = 0;
     bool seen_auto = false, seen_override = false, seen_failsafe = false, rearmed = false;
+    int stick_from = -1;  // the step the safety driver takes the stick at
+    Mode last_mode = Mode::kDisarmed;
     int box_steered = 0;
     std::uint8_t counter = 0;
     constexpr can::RoutePrior kRoutes[] = {can::RoutePrior::kLeft, can::RoutePrior::kNone,
@@ -56,10 +58,14 @@ void no_allocation_over_ten_thousand_steps(const std::string& scenario, bool fol
             c.counter = counter++ & 15;
             car.dev->can.inject(can::pack(c));
         }
-        // The safety driver takes the stick for a second (at 5 m/s allowed), whether or not the
-        // car errs there: an override at once.
-        if (i == 4100) car.faults.steer_stick_us = 1250;
-        if (i == 4130) car.faults.steer_stick_us.reset();
+        // The safety driver takes the stick for a second, whether or not the car errs there: at
+        // the first step from 4100 on (5 m/s allowed) that the car drives itself (a failsafe
+        // before it holds until the re-arming below), an override at once.
+        if (stick_from < 0 && i >= 4100 && last_mode == Mode::kAutoFull) {
+            stick_from = i;
+            car.faults.steer_stick_us = 1250;
+        }
+        if (stick_from >= 0 && i == stick_from + 30) car.faults.steer_stick_us.reset();
         if (i == 6000) car.dev->sim.set_camera_stalled(true);  // a dead camera: failsafe
         if (i == 6010) car.dev->sim.set_camera_stalled(false);
         if (i == 6050) car.faults.mode_switch_us = 1000;  // the person re-arms: low, then auto
@@ -74,9 +80,10 @@ void no_allocation_over_ten_thousand_steps(const std::string& scenario, bool fol
         for (const hal::CanFrame& f : car.loop->can_sent()) rec.can(f, true);
         Eigen::internal::set_is_malloc_allowed(true);
         allocations += scope.count();
-        if (i == 4100) {
-            EXPECT_EQ(r.mode, Mode::kOverride) << "the stick taken in auto";
+        if (i == stick_from) {
+            EXPECT_EQ(r.mode, Mode::kOverride) << "the stick taken in auto, at step " << i;
         }
+        last_mode = r.mode;
         seen_auto |= r.mode == Mode::kAutoFull;
         seen_override |= r.mode == Mode::kOverride;
         seen_failsafe |= r.mode == Mode::kFailsafe;
@@ -84,6 +91,7 @@ void no_allocation_over_ten_thousand_steps(const std::string& scenario, bool fol
         box_steered += r.followed ? 1 : 0;
     }
     EXPECT_EQ(allocations, 0u);
+    EXPECT_GE(stick_from, 0) << "the car drove itself after step 4100";
     EXPECT_TRUE(rec.ok());
     // Every path was covered.
     EXPECT_TRUE(seen_auto);
