@@ -46,9 +46,8 @@ struct NoFiles {
 // Frames too narrow for the road features (16 of their 32 columns) unless `road`: the learner
 // then neither predicts nor learns, and a step costs microseconds instead of milliseconds (the
 // learner's arithmetic is not what this target fuzzes). One input in 16 drives with road frames,
-// so CAN feedback (a reinforcement) and self-assessment are reached too: chosen by a hash of the
-// whole input (chosen by its first byte, road inputs filled the corpus, since the loop's learning
-// code is covered, and the learner took most of the time).
+// so CAN feedback (a reinforcement) and self-assessment are reached too; which ones is
+// `input_hash`'s choice (fuzz_check.hpp says why not a byte of the input).
 struct FuzzCamera : hal::FakeCamera<80, 60> {
     bool road = false;
     [[nodiscard]] std::optional<hal::Frame> try_latest() noexcept {

@@ -10,8 +10,9 @@
 
 namespace solar::fuzz {
 // FNV-1a over every byte: an input's mutants land anywhere, so a path taken on some of its
-// values keeps its share of the executions (a byte of the input would be kept by the mutants of
-// a corpus entry that took the path, and the corpus fills with them).
+// values keeps its share of the executions. Chosen by a byte of the input, the path's inputs
+// filled the corpus (their coverage keeps them there, their mutants keep the byte) and took 90 %
+// of fuzz_can's and fuzz_v4l2_frame's time.
 [[nodiscard]] inline std::uint32_t input_hash(const std::uint8_t* data, std::size_t size) {
     std::uint32_t hash = 2166136261u;
     for (std::size_t i = 0; i < size; ++i) hash = (hash ^ data[i]) * 16777619u;

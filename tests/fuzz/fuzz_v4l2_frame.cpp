@@ -31,9 +31,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     const bool odd = in.ConsumeIntegralInRange<int>(0, 3) == 0;
     // The tracker costs some 300 times what the rest does in this build (its fields are the same
     // size whatever the frame; Eigen's small fixed-size loops are not inlined under the
-    // sanitizers): one input in 256 also goes through it, chosen by a hash of the whole input
-    // (chosen by a byte, tracked inputs filled the corpus, since the follower's code is covered,
-    // and the tracker took 90 % of the time).
+    // sanitizers): one input in 256 also goes through it, chosen by `input_hash` (fuzz_check.hpp
+    // says why not a byte of the input).
     const bool track = (fuzz::input_hash(data, size) >> 24) == 0;
     // (Up to the car's 320 x 240: every pixel costs a fuzzing run time, and the checks do not
     // depend on the size but at the edges, which `odd` reaches.)
