@@ -489,9 +489,12 @@ private:
         // Where a route prior will pick among the modes, the vote keeps them all (the plain
         // divergence); elsewhere the learner's own power lets the most specific inputs decide
         // (config.hpp).
+        // The same pass over the input's columns projects the input for the self-assessment.
+        typename config::SteerLearner::Projection projection;
         if (!b_.steer.predict(
                 b_.features.input, u,
-                prior ? config::kPriorDivergencePower : b_.steer.params().divergence_power))
+                prior ? config::kPriorDivergencePower : b_.steer.params().divergence_power,
+                &projection))
             return;
         const auto sel =
             learn::select_mode<config::kModes>(steer_enc_.layout(), u, prior ? &*prior : nullptr);
@@ -519,7 +522,7 @@ private:
         r.pred_steer = std::clamp(refined, config::kSteerLo, config::kSteerHi);
         r.evidence = m.evidence;
         r.coherence = m.coherence;
-        r.match = static_cast<float>(b_.steer.match(b_.features.input, steer_code(r.pred_steer)));
+        r.match = static_cast<float>(b_.steer.match(projection, steer_code(r.pred_steer)));
 
         channels::Dense<L, config::kThrottleChannels> ut;
         if (b_.throttle.predict(b_.features.input, ut)) {

@@ -79,12 +79,14 @@ void BM_PredictSteerThrottle(benchmark::State& state) {
     for (auto _ : state) {
         solar::channels::Dense<float, cfg::kSteerChannels> u;
         solar::channels::Dense<float, cfg::kThrottleChannels> ut;
-        g_brain.steer.predict(g_brain.features.input, u);
+        cfg::SteerLearner::Projection projection;
+        g_brain.steer.predict(g_brain.features.input, u, g_brain.steer.params().divergence_power,
+                              &projection);
         g_brain.throttle.predict(g_brain.features.input, ut);
         const auto sel = solar::learn::select_mode<cfg::kModes>(enc.layout(), u);
         const float y = g_brain.regression.refine(sel.mode(), u, g_brain.features.thumb, 0.f);
         const auto act = solar::learn::output_from<float, cfg::kSteerChannels>(enc.encode(y));
-        benchmark::DoNotOptimize(g_brain.steer.match(g_brain.features.input, act));
+        benchmark::DoNotOptimize(g_brain.steer.match(projection, act));
     }
 }
 BENCHMARK(BM_PredictSteerThrottle);

@@ -1,7 +1,8 @@
 // The drive app's learner as the car runs it on a frame, for the offline tools: features,
 // then the steering the car would take (qHebb modes, the strongest chosen without a route
-// prior, refined by the local regression; drive() adds the throttle and the self-assessment, as
-// the drive loop's predict does), then, for a lesson, the person's sticks learned.
+// prior, refined by the local regression; drive() adds the throttle and the self-assessment
+// from the steering prediction's projection, as the drive loop's predict does), then, for a lesson,
+// the person's sticks learned.
 #pragma once
 
 #include <algorithm>
@@ -28,7 +29,9 @@ public:
     // The steering (-1..1) the car would take from the last frame seen, if it has any.
     [[nodiscard]] std::optional<float> steer() noexcept {
         channels::Dense<float, kSteer> u;
-        if (!b_.steer.predict(b_.features.input, u)) return std::nullopt;
+        if (!b_.steer.predict(b_.features.input, u, b_.steer.params().divergence_power,
+                              &projection_))
+            return std::nullopt;
         const auto sel = learn::select_mode<drive::config::kModes>(steer_enc_.layout(), u);
         if (!sel.ok()) return std::nullopt;
         return std::clamp(b_.regression.refine(sel.mode(), u, b_.thumb(), sel.mode().value), -1.f,
@@ -54,8 +57,8 @@ public:
             const auto ts = learn::select_mode<1>(throttle_enc_.layout(), ut);
             if (ts.ok()) throttle_ = std::clamp(static_cast<float>(ts.mode().value), 0.f, 1.f);
         }
-        match_ = b_.steer.match(b_.features.input,
-                                learn::output_from<float, kSteer>(steer_enc_.encode(*s)));
+        match_ =
+            b_.steer.match(projection_, learn::output_from<float, kSteer>(steer_enc_.encode(*s)));
         return s;
     }
     [[nodiscard]] float throttle() const noexcept { return throttle_; }
@@ -66,6 +69,7 @@ private:
     static constexpr int kSteer = drive::config::kSteerChannels;
     drive::Brain& b_;
     float throttle_ = 0, match_ = 0;
+    drive::config::SteerLearner::Projection projection_{};  // steer()'s, for drive()'s match
     channels::Encoder<channels::Cos2Basis, drive::config::SteerLayout> steer_enc_{
         drive::config::SteerLayout(drive::config::kSteerLo, drive::config::kSteerHi)};
     channels::Encoder<channels::Cos2Basis, drive::config::ThrottleLayout> throttle_enc_{

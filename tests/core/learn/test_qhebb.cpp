@@ -527,6 +527,32 @@ TEST(QHebbSelfAssessment, MatchIsTheCosineOfTheInputWithTheExpectedInputFromTheL
     }
 }
 
+// The drive loop takes the self-assessment from the projection its steering prediction filled
+// (one pass over the input's columns): the same prediction, and exactly the match of the input.
+TEST(QHebbSelfAssessment, TheMatchFromAPredictionsProjectionIsTheMatchOfItsInput) {
+    auto learner = train_fork(2000, 8);
+    for (const auto& [x, y] : {std::pair{0.3, -0.5}, {0.7, 0.5}, {0.5, 0.1}, {0.9, -0.9}}) {
+        const In v = features({x, 0.2, x, 1 - x});
+        const Out a = output_from<double, kK>(kOutEnc.encode(y));
+        Learner::Output plain, fused;
+        Learner::Projection projection;
+        ASSERT_TRUE(learner->predict(v, plain));
+        ASSERT_TRUE(learner->predict(v, fused, learner->params().divergence_power, &projection));
+        EXPECT_EQ(fused, plain);
+        EXPECT_TRUE(projection.valid);
+        EXPECT_EQ(learner->match(projection, a), learner->match(v, a)) << x << " " << y;
+        EXPECT_GT(learner->match(projection, a), 0.0);
+    }
+    // A refused input projects to nothing: its match is 0, as the input's own.
+    In refused = features({0.5, 0.5, 0.5, 0.5});
+    refused.valid = false;
+    Learner::Output u;
+    Learner::Projection projection;
+    EXPECT_FALSE(learner->predict(refused, u, 1, &projection));
+    EXPECT_FALSE(projection.valid);
+    EXPECT_EQ(learner->match(projection, output_from<double, kK>(kOutEnc.encode(0.1))), 0.0);
+}
+
 TEST(QHebbPrior, StayingNearThePreviousCommandPicksTheBranchTheCarIsOn) {
     const auto learner = train_fork(3000, 9);
     ch::Dense<double, kK> u;

@@ -236,6 +236,14 @@ class QHebb {
     // elsewhere (a Cortex-M3's soft float) a packet would only add the padding's work and code.
     static constexpr bool kPacketPredict = !kFixed && detail::kSimd;
 
+    // Floating point reads columns in whole packets (4 floats): P's rows and the log marginal
+    // are padded to them, and the roots and terms end in kPad spare zeros for the last
+    // column's tail.
+    static constexpr int kRows = kFixed ? K : (K + 3) / 4 * 4;
+    static constexpr std::size_t kPad = static_cast<std::size_t>(kRows - K);
+    template <int N>
+    using Batch = Eigen::Array<S, N, 1>;
+
 public:
     static_assert(M >= 1 && K >= 3, "need at least one input and three output channels");
     using Scalar = S;
@@ -245,6 +253,13 @@ public:
     using Stored = std::conditional_t<F::kKeepsPower, Pow, Link>;
     static constexpr int kInputs = M;
     static constexpr int kOutputs = K;
+    // What match() needs of an input, whatever the action: t = C v under the lazy scale (zero in
+    // the padding) and ‖v‖²; from project(), or from predict() in its pass over the columns.
+    struct Projection {
+        std::array<Acc, static_cast<std::size_t>(kRows)> t{};
+        Acc vv{0};
+        bool valid = false;  // false: a refused or empty input (its match is 0)
+    };
 
     QHebb() noexcept { reset(default_params()); }
 
@@ -350,12 +365,21 @@ public:
     // (and û = 0) for a power outside that range as well.
     template <class In>
     bool predict(const In& v, Output& u, int divergence_power) const noexcept {
+        return predict(v, u, divergence_power, nullptr);
+    }
+    // The same, also filling `projection` with what match() needs of v (in the same pass over
+    // its columns: the self-assessment of the action then reads none of them again). On false
+    // the projection is empty (match() from it is 0).
+    template <class In>
+    bool predict(const In& v, Output& u, int divergence_power,
+                 Projection* projection) const noexcept {
         u.setZero();
+        if (projection) *projection = Projection{};
         if (!v.valid || !divergence_power_ok(divergence_power)) return false;
         const LogMarginal lm = log_marginal();
-        accumulate_prediction(v, u, true, lm, divergence_power);
+        accumulate_prediction(v, u, true, lm, divergence_power, projection);
         if (params_.weighting != Weighting::kNone && !(u.sum() > S{0}))
-            accumulate_prediction(v, u, false, lm, divergence_power);
+            accumulate_prediction(v, u, false, lm, divergence_power, nullptr);
         if (!params_.normalise_columns) u *= power_.root(S(s_));
         if (params_.marginal_power > 0) {
             Acc total{0};
@@ -372,11 +396,30 @@ public:
 
     // Self-assessment (ALGORITHMS.md 4): how well the observed input matches the input this
     // action is expected with, v̂ = Σ_k a_k C(k, :) / ‖C(k, :)‖; cosine in [0, 1]. The reverse
-    // association is read from C itself (its transpose), so it costs no extra memory.
+    // association is read from C itself (its transpose), so it costs no extra memory. It is
+    // v̂ · v / (‖v̂‖ ‖v‖) with v̂ · v = Σ_k coef_k t_k, t = C v: the input's part (project(), or
+    // a predict() that filled a Projection) is independent of the action.
     template <class In, class Out>
     [[nodiscard]] S match(const In& v, const Out& a) const noexcept {
-        if (!v.valid || !a.valid || v.count == 0 || a.count == 0) return S{0};
-        std::array<Acc, static_cast<std::size_t>(K)> coef{};
+        return match(project(v), a);
+    }
+    // t = C v (under the lazy scale) and ‖v‖², for match(); empty for a refused or empty input.
+    template <class In>
+    [[nodiscard]] Projection project(const In& v) const noexcept {
+        Projection p;
+        if (!v.valid) return p;
+        Projecting acc;
+        for (int e = 0; e < v.count; ++e)
+            acc.add(v.value[static_cast<std::size_t>(e)],
+                    &root_[at(0, v.index[static_cast<std::size_t>(e)])]);
+        acc.finish(p, v.count);
+        return p;
+    }
+    // The match of action a with the input projection p was made of.
+    template <class Out>
+    [[nodiscard]] S match(const Projection& p, const Out& a) const noexcept {
+        if (!p.valid || !a.valid || a.count == 0) return S{0};
+        std::array<Acc, static_cast<std::size_t>(kRows)> coef{};  // zero in the padding
         for (int o = 0; o < a.count; ++o) {
             const int k = a.index[static_cast<std::size_t>(o)];
             const Acc n = num::sqrt(gram_[static_cast<std::size_t>(k * K + k)]);
@@ -384,41 +427,15 @@ public:
                 coef[static_cast<std::size_t>(k)] +=
                     num::div<Acc>(a.value[static_cast<std::size_t>(o)], n);
         }
-        Acc dot{0}, vv{0};
+        Acc dot{0};
         if constexpr (kFixed) {
-            // Σ_k coef_k Σ_e v_e C(k, e): the inner sums are exact in Acc, then K wide products
-            // (the floating-point order below would round every coef · C product).
-            std::array<Acc, static_cast<std::size_t>(K)> t{};
-            for (int e = 0; e < v.count; ++e) {
-                const int j = v.index[static_cast<std::size_t>(e)];
-                const S vj = v.value[static_cast<std::size_t>(e)];
-                vv += num::mul<Acc>(vj, vj);
-                const Link* col = &root_[at(0, j)];
-                for (int k = 0; k < K; ++k)
-                    t[static_cast<std::size_t>(k)] += num::mul<Acc>(vj, col[k]);
-            }
+            // K wide products of exact inner sums (rounding every coef · C product would not be).
             for (int k = 0; k < K; ++k)
                 dot += num::mul<Acc>(coef[static_cast<std::size_t>(k)],
-                                     t[static_cast<std::size_t>(k)]);
-        } else if constexpr (!kPacketPredict) {
-            for (int e = 0; e < v.count; ++e) {
-                const int j = v.index[static_cast<std::size_t>(e)];
-                const S vj = v.value[static_cast<std::size_t>(e)];
-                vv += vj * vj;
-                const S* col = &root_[at(0, j)];
-                for (int k = 0; k < K; ++k) dot += vj * coef[static_cast<std::size_t>(k)] * col[k];
-            }
+                                     p.t[static_cast<std::size_t>(k)]);
         } else {
-            // Σ_e v_e Σ_k coef_k C(k, e) in whole packets (coef's padding is zero).
-            Batch<kRows> c = Batch<kRows>::Zero(), t = Batch<kRows>::Zero();
-            for (int k = 0; k < K; ++k) c(k) = coef[static_cast<std::size_t>(k)];
-            for (int e = 0; e < v.count; ++e) {
-                const int j = v.index[static_cast<std::size_t>(e)];
-                const S vj = v.value[static_cast<std::size_t>(e)];
-                vv += vj * vj;
-                t += vj * Eigen::Map<const Batch<kRows>>(&root_[at(0, j)]);
-            }
-            dot = (c * t).sum();
+            for (int k = 0; k < K; ++k)
+                dot += coef[static_cast<std::size_t>(k)] * p.t[static_cast<std::size_t>(k)];
         }
         Acc hh{0};
         for (int k = 0; k < K; ++k)
@@ -426,8 +443,8 @@ public:
                 hh += num::mul<Acc>(num::mul<Acc>(coef[static_cast<std::size_t>(k)],
                                                   coef[static_cast<std::size_t>(l)]),
                                     gram_[static_cast<std::size_t>(k * K + l)]);
-        if (!(hh > Acc{0}) || !(vv > Acc{0})) return S{0};
-        const S c = num::div<S>(dot, num::mul<Acc>(num::sqrt(hh), num::sqrt(vv)));
+        if (!(hh > Acc{0}) || !(p.vv > Acc{0})) return S{0};
+        const S c = num::div<S>(dot, num::mul<Acc>(num::sqrt(hh), num::sqrt(p.vv)));
         return c < S{0} ? S{0} : (c > S{1} ? S{1} : c);
     }
 
@@ -494,11 +511,6 @@ public:
     }
 
 private:
-    // Floating point reads columns in whole packets (4 floats): P's rows and the log marginal
-    // are padded to them, and the roots and terms end in kPad spare zeros for the last
-    // column's tail.
-    static constexpr int kRows = kFixed ? K : (K + 3) / 4 * 4;
-    static constexpr std::size_t kPad = static_cast<std::size_t>(kRows - K);
     // log p(y = k), zero in the padding.
     using LogMarginal = std::array<S, static_cast<std::size_t>(kRows)>;
 
@@ -526,33 +538,78 @@ private:
         if (params_.weighting != Weighting::kDivergence)
             return Weight(weight_[static_cast<std::size_t>(j)]);
         const S cs = colsum_[static_cast<std::size_t>(j)];
-        if (!(cs > S{0})) return Weight{0};
         const Link* col = &root_[at(0, j)];
-        S cross{0};
+        Weight kl{0};
         if constexpr (!kPacketPredict) {
+            if (!(cs > S{0})) return Weight{0};
+            S cross{0};
             for (int k = 0; k < K; ++k) cross += S(col[k]) * lm[static_cast<std::size_t>(k)];
+            kl = Weight(negentropy_[static_cast<std::size_t>(j)] - cross / cs);
+            if (!(kl > Weight{0})) return Weight{0};
         } else {
-            // In whole packets: past the column, the log marginal's padding zeros.
-            cross =
+            // In whole packets (past the column, the log marginal's padding zeros), and without
+            // branches on the data: whether an input is specific (KL > 0) is a coin toss from
+            // one column to the next, and a mispredicted branch costs more than the column.
+            const S cross =
                 (Eigen::Map<const Batch<kRows>>(col) * Eigen::Map<const Batch<kRows>>(lm.data()))
                     .sum();
+            const bool filled = cs > S{0};
+            kl = negentropy_[static_cast<std::size_t>(j)] - cross / (filled ? cs : S{1});
+            kl = filled && kl > S{0} ? kl : S{0};
         }
-        const Weight kl = Weight(negentropy_[static_cast<std::size_t>(j)] - cross / cs);
-        if (!(kl > Weight{0})) return Weight{0};
         Weight w = kl;
         for (int i = 1; i < power; ++i) w *= kl;
         return w;
     }
 
+    // Sums t = C v and ‖v‖² for a Projection, in whole packets where the prediction uses them.
+    struct Projecting {
+        struct None {};
+        std::conditional_t<kPacketPredict, Batch<kRows>, None> packets;
+        std::array<Acc, static_cast<std::size_t>(kRows)> t{};
+        Acc vv{0};
+        Projecting() noexcept {
+            if constexpr (kPacketPredict) packets.setZero();
+        }
+        void add(S vj, const Link* col) noexcept {
+            vv += num::mul<Acc>(vj, vj);
+            if constexpr (kPacketPredict) {
+                packets += vj * Eigen::Map<const Batch<kRows>>(col);
+            } else {
+                for (int k = 0; k < K; ++k)
+                    t[static_cast<std::size_t>(k)] += num::mul<Acc>(vj, col[k]);
+            }
+        }
+        void finish(Projection& p, int count) const noexcept {
+            p.vv = vv;
+            p.valid = count > 0;
+            if constexpr (kPacketPredict) {
+                for (int k = 0; k < K; ++k) p.t[static_cast<std::size_t>(k)] = packets(k);
+            } else {
+                p.t = t;
+            }
+        }
+    };
+
+    // How far ahead of the column it reads the prediction asks for one (the active columns lie
+    // scattered over megabytes; a frame's features have just pushed them out of the caches).
+    static constexpr int kPredictAhead = 16;
+
     template <class In>
     void accumulate_prediction(const In& v, Output& u, bool weighted, const LogMarginal& lm,
-                               int power) const noexcept {
+                               int power, Projection* projection) const noexcept {
         std::array<Acc, static_cast<std::size_t>(K)> acc{};
         struct None {};
         std::conditional_t<kPacketPredict, Batch<kRows>, None> packets;  // kPacketPredict's sums
         if constexpr (kPacketPredict) packets.setZero();
+        Projecting projecting;
         for (int e = 0; e < v.count; ++e) {
             const int j = v.index[static_cast<std::size_t>(e)];
+            if constexpr (kPacketPredict) {
+                if (e + kPredictAhead < v.count)
+                    prefetch_prediction(v.index[static_cast<std::size_t>(e + kPredictAhead)]);
+            }
+            if (projection) projecting.add(v.value[static_cast<std::size_t>(e)], &root_[at(0, j)]);
             Weight f = num::mul<Weight>(weighted ? weight_of(j, lm, power) : Weight{1},
                                         v.value[static_cast<std::size_t>(e)]);
             if (params_.normalise_columns) {
@@ -560,16 +617,18 @@ private:
                 if (!(cs > S{0})) continue;
                 f = num::div<Weight>(f, cs);
             }
-            if (f == Weight{0}) continue;
             const Link* col = &root_[at(0, j)];
             if constexpr (!kPacketPredict) {
+                if (f == Weight{0}) continue;
                 for (int k = 0; k < K; ++k)
                     acc[static_cast<std::size_t>(k)] += num::mul<Acc>(f, col[k]);
             } else {
-                // In whole packets (what lies past the column is summed into the padding).
+                // In whole packets (what lies past the column is summed into the padding); a
+                // zero vote too (a branch on it would be mispredicted half the time).
                 packets += f * Eigen::Map<const Batch<kRows>>(col);
             }
         }
+        if (projection) projecting.finish(*projection, v.count);
         if constexpr (kPacketPredict)
             for (int k = 0; k < K; ++k) acc[static_cast<std::size_t>(k)] = packets(k);
         if constexpr (kFixed) {
@@ -720,8 +779,6 @@ private:
     // the columns' log Σ r are whole-array (vectorised) operations: the elements a batch
     // changes (n outputs in each of up to kColumnBatch columns) padded with ones (root 1, log 0).
     static constexpr int kElementBatch = 96, kColumnBatch = 32;
-    template <int N>
-    using Batch = Eigen::Array<S, N, 1>;
 
     // Σ of a column's K values, read as whole packets (what lies past it is multiplied by the
     // mask's zeros: it is the next column's values, finite as every root and term is where
@@ -890,6 +947,14 @@ private:
         }
         __builtin_prefetch(&colsum_[static_cast<std::size_t>(j)], 1);
         __builtin_prefetch(&negentropy_[static_cast<std::size_t>(j)], 1);
+    }
+
+    // Asks for what the prediction reads of column j: its roots, sum and Σ p log p.
+    void prefetch_prediction(int j) const noexcept {
+        __builtin_prefetch(&root_[at(0, j)]);
+        __builtin_prefetch(&root_[at(K - 1, j)]);
+        __builtin_prefetch(&colsum_[static_cast<std::size_t>(j)]);
+        __builtin_prefetch(&negentropy_[static_cast<std::size_t>(j)]);
     }
 
     // After column j changed: its sum exactly (an increment per element would drift), and its
