@@ -258,6 +258,28 @@ TEST(RoadFeatures, YuyvConversionAgreesWithOpenCv) {
     EXPECT_EQ(off, 0);
 }
 
+// Both ways of summing RGB (a band of rows first where a row fits kBandValues, per cell and row
+// for wider frames) give OpenCV's means, channel by channel.
+TEST(AreaDownsample, RgbOfEveryWidthAgreesWithOpenCvInterArea) {
+    for (const int w : {160, 682, 683, 1024}) {  // 3 w > kBandValues from 683 on
+        const int h = 96, top = 37;
+        const auto img = noise_image(w * 3, h, static_cast<unsigned>(w));
+        const cv::Mat m(h, w, CV_8UC3, const_cast<std::uint8_t*>(img.data()));
+        cv::Mat small;
+        cv::resize(m.rowRange(top, h), small, {32, 16}, 0, 0, cv::INTER_AREA);
+        solar::features::Grid<32, 16> r{}, g{}, b{};
+        ASSERT_TRUE((solar::features::area_downsample_rgb<32, 16, float>(
+            {img.data(), w, h, w * 3, 3}, top, r, g, b)));
+        for (int i = 0; i < 32 * 16; ++i) {
+            const auto k = static_cast<std::size_t>(i);
+            const cv::Vec3b o = small.at<cv::Vec3b>(i / 32, i % 32);
+            EXPECT_NEAR(r[k], o[0], 0.51) << w << " " << i;
+            EXPECT_NEAR(g[k], o[1], 0.51) << w << " " << i;
+            EXPECT_NEAR(b[k], o[2], 0.51) << w << " " << i;
+        }
+    }
+}
+
 TEST(AreaDownsample, AgreesWithOpenCvInterArea) {
     const int w = 160, h = 120, top = 61;
     auto img = noise_image(w, h, 5);

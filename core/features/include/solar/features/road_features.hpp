@@ -111,6 +111,14 @@ struct PixelSpans {
             for (std::size_t c = 0; c < v.size(); ++c) sum[c] += A(sx.w_last * v[c]);
         }
     }
+    // band[x C + c] += wy v_c(x) for the pixels [0, width) of a row (area_downsample_bands).
+    void add_row(const std::uint8_t* row, int width, A wy, A* band) const noexcept {
+        std::array<S, static_cast<std::size_t>(C)> v{};
+        for (int x = 0; x < width; ++x, band += C) {
+            pixel(row, x, v.data());
+            for (std::size_t c = 0; c < v.size(); ++c) band[c] += wy * A(v[c]);
+        }
+    }
 };
 
 // The same where the C values are the pixel's own C bytes (luma, or R, G and B), in floating
@@ -133,7 +141,65 @@ struct ByteSpans {
             if (sx.last > sx.first) sum[c] += A(sx.w_last * S(last[c]));
         }
     }
+    // band[i] += wy row[i] over the row's width C bytes, in blocks of 16 the compiler vectorises
+    // (a fixed count, and `band` known not to overlap the row).
+    void add_row(const std::uint8_t* row, int width, A wy, A* band) const noexcept {
+        constexpr int kBlock = 16;
+        const int n = width * C;
+        int i = 0;
+        for (; i + kBlock <= n; i += kBlock) add_block<kBlock>(row + i, wy, band + i);
+        for (; i < n; ++i) band[i] += wy * A(row[i]);
+    }
+    template <int N>
+    static void add_block(const std::uint8_t* __restrict row, A wy, A* __restrict band) noexcept {
+        for (int i = 0; i < N; ++i) band[i] += wy * A(row[i]);
+    }
 };
+
+// How many values (pixels times C) a row may hold for area_downsample_spans to sum the rows of a
+// band first (a buffer of as many floats on the stack, 8 KB: 682 RGB or YUYV pixels, 2048 grey
+// ones); a wider image is summed per cell and row instead.
+inline constexpr int kBandValues = 2048;
+
+// Floating point, a row of the image within kBandValues: each band of rows (one row of cells) is
+// summed down first, every row weighted by its coverage in one pass along it (spans.add_row),
+// then across each cell's span, its end pixels weighted by their coverage. The sums per cell
+// and row (area_downsample_spans' other path) in another order: solar-bench-drive's features 54 ->
+// 33 µs on the drive's 160 x 120 RGB frames, and the same means for bytes (measured: every cell of
+// 400 random grey and RGB images, widths 98 to 320); YUYV's fractional RGB values round
+// differently, within 5e-5 of 255.
+template <int W, int H, int C, std::floating_point S, class SpanFn>
+void area_downsample_bands(const ImageView& img, int top_row,
+                           const std::array<Span<S>, static_cast<std::size_t>(W)>& xs,
+                           const std::array<Span<S>, static_cast<std::size_t>(H)>& ys,
+                           num::Wide<S> cell_area,
+                           const std::array<Grid<W, H, S>*, static_cast<std::size_t>(C)>& out,
+                           const SpanFn& spans) noexcept {
+    using A = num::Wide<S>;
+    std::array<A, static_cast<std::size_t>(kBandValues)> band;
+    const auto n = static_cast<std::size_t>(img.width * C);
+    for (int cy = 0; cy < H; ++cy) {
+        const Span<S>& sy = ys[static_cast<std::size_t>(cy)];
+        std::fill_n(band.begin(), n, A{0});
+        for (int y = sy.first; y <= sy.last; ++y) {
+            const A wy{y == sy.first ? sy.w_first : (y == sy.last ? sy.w_last : S{1})};
+            spans.add_row(img.data + static_cast<std::ptrdiff_t>(top_row + y) * img.stride_bytes,
+                          img.width, wy, band.data());
+        }
+        for (int cx = 0; cx < W; ++cx) {
+            const Span<S>& sx = xs[static_cast<std::size_t>(cx)];
+            const A* first = &band[static_cast<std::size_t>(sx.first * C)];
+            const A* last = &band[static_cast<std::size_t>(sx.last * C)];
+            for (int c = 0; c < C; ++c) {
+                A sum = A(sx.w_first) * first[c];
+                for (const A* p = first + C + c; p < last; p += C) sum += *p;
+                if (sx.last > sx.first) sum += A(sx.w_last) * last[c];
+                (*out[static_cast<std::size_t>(c)])[static_cast<std::size_t>(cy * W + cx)] =
+                    S(sum / cell_area);
+            }
+        }
+    }
+}
 
 // Cell means over the W x H cells of the rows [top_row, height) of `img`, of the C values per
 // pixel whose span sums `spans` (PixelSpans, ByteSpans) adds up. False (`out` untouched) for an
@@ -150,6 +216,12 @@ bool area_downsample_spans(const ImageView& img, int top_row,
     area_spans<H, S>(img.height - top_row, ys);
     const A cell_area = A(img.width) / A(W) * (A(img.height - top_row) / A(H));
     const S one{1};
+    if constexpr (std::is_floating_point_v<S>) {
+        if (img.width * C <= kBandValues) {
+            area_downsample_bands<W, H, C, S>(img, top_row, xs, ys, cell_area, out, spans);
+            return true;
+        }
+    }
     for (int cy = 0; cy < H; ++cy) {
         const Span<S>& sy = ys[static_cast<std::size_t>(cy)];
         std::array<std::array<A, static_cast<std::size_t>(C)>, static_cast<std::size_t>(W)> acc{};
