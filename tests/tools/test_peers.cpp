@@ -85,6 +85,19 @@ void check_report(const fs::path& out) {
         if (m["kind"] == "online") {
             EXPECT_GT(m["frame_us"].get<double>(), 0) << name;
         }
+        // Per scenario: the tiny dataset's two, whose frames make up the pooled figures.
+        std::size_t unimodal = 0, multimodal = 0;
+        double squared = 0;
+        std::set<std::string> scenarios;
+        for (const auto& [scenario, sc] : m["scenarios"].items()) {
+            scenarios.insert(scenario);
+            const auto n = sc["unimodal_frames"].get<std::size_t>();
+            unimodal += n, multimodal += sc["multimodal_frames"].get<std::size_t>();
+            squared += static_cast<double>(n) * std::pow(sc["unimodal_rmse"].get<double>(), 2);
+        }
+        EXPECT_EQ(scenarios, (std::set<std::string>{"fork", "obstacle"})) << name;
+        EXPECT_EQ(unimodal + multimodal, j["dataset"]["test_frames"].get<std::size_t>()) << name;
+        EXPECT_NEAR(std::sqrt(squared / static_cast<double>(unimodal)), rmse, 1e-9) << name;
     }
     EXPECT_EQ(names, (std::set<std::string>{"qhebb", "ridge", "rtrees", "knearest", "ann_mlp",
                                             "cnn_offline", "cnn_online"}));
@@ -108,6 +121,7 @@ void check_report(const fs::path& out) {
     std::ifstream md(out / "report.md");
     const std::string text((std::istreambuf_iterator<char>(md)), std::istreambuf_iterator<char>());
     EXPECT_NE(text.find("| cnn_online | online |"), std::string::npos);
+    EXPECT_NE(text.find("| method | fork | obstacle |"), std::string::npos);
 }
 
 TEST(PeersTiny, RecordsTheDatasetThenTrainsScoresAndReportsEveryPeer) {

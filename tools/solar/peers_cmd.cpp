@@ -166,19 +166,26 @@ struct Method {
     double frame_us = 0;          // online: per training frame, features, prediction, update
     std::size_t model_bytes = 0;  // the largest of its per-scenario models
     nlohmann::json params = nlohmann::json::object();
-    std::vector<float> pred;  // per sample (test samples only)
-    Score score;
+    std::vector<float> pred;                               // per sample (test samples only)
+    Score score;                                           // every scenario's test frames pooled
+    std::vector<std::pair<std::string, Score>> scenarios;  // each scenario's test frames alone
 };
 
-void score(const Data& d, Method& m) {
+// The method's scores on the given test frames.
+Score score_of(const Data& d, const Method& m, const std::vector<std::size_t>& test) {
     std::vector<ScoredFrame> frames;
     std::vector<float> preds;
-    for (const std::size_t i : d.test) {
+    for (const std::size_t i : test) {
         const Sample& s = d.samples[i];
         frames.push_back({s.steer, s.kind, s.count, s.valid});
         preds.push_back(m.pred[i]);
     }
-    m.score = cli::score(frames, preds);
+    return cli::score(frames, preds);
+}
+void score(const Data& d, const std::vector<Split>& splits, Method& m) {
+    m.score = score_of(d, m, d.test);
+    m.scenarios.clear();
+    for (const Split& sp : splits) m.scenarios.emplace_back(sp.scenario, score_of(d, m, sp.test));
 }
 
 // ---- The methods --------------------------------------------------------------------
@@ -591,6 +598,12 @@ std::vector<CostPoint> cost_curve(const Data& d, const Options& o) {
 
 nlohmann::json method_json(const Method& m) {
     if (!m.present) return {{"name", m.name}, {"present", false}, {"why", m.absent_why}};
+    nlohmann::json scenarios = nlohmann::json::object();
+    for (const auto& [name, sc] : m.scenarios)
+        scenarios[name] = {{"unimodal_rmse", sc.unimodal_rmse},
+                           {"unimodal_frames", sc.unimodal},
+                           {"multimodal_valid", sc.multimodal_valid},
+                           {"multimodal_frames", sc.multimodal}};
     return {{"name", m.name},
             {"kind", m.kind},
             {"present", true},
@@ -603,6 +616,7 @@ nlohmann::json method_json(const Method& m) {
             {"frame_us", m.frame_us},
             {"predict_us", m.predict_us},
             {"model_bytes", m.model_bytes},
+            {"scenarios", scenarios},
             {"params", m.params}};
 }
 
@@ -679,6 +693,39 @@ std::string markdown(const nlohmann::json& j) {
                                   : std::string("–"),
             m["predict_us"].get<double>(), m["model_bytes"].get<std::size_t>());
     }
+    // Per scenario: where a method gains or loses its pooled figures.
+    std::vector<std::string> names;
+    for (const auto& m : j["methods"])
+        if (m["present"].get<bool>())
+            for (const auto& [name, sc] : m["scenarios"].items())
+                if (std::find(names.begin(), names.end(), name) == names.end())
+                    names.push_back(name);
+    md << "\nPer scenario: unimodal RMSE / multimodal valid (frames: unimodal / multimodal)\n\n"
+       << "| method |";
+    for (const std::string& n : names) md << " " << n << " |";
+    md << "\n|---|" << [&] {
+        std::string r;
+        for (std::size_t i = 0; i < names.size(); ++i) r += "---|";
+        return r;
+    }() << "\n";
+    for (const auto& m : j["methods"]) {
+        if (!m["present"].get<bool>()) continue;
+        md << "| " << m["name"].get<std::string>() << " |";
+        for (const std::string& n : names) {
+            if (!m["scenarios"].contains(n)) {
+                md << " |";
+                continue;
+            }
+            const auto& sc = m["scenarios"][n];
+            md << fmt::format(" {:.3f} / {} ({} / {}) |", sc["unimodal_rmse"].get<double>(),
+                              sc["multimodal_frames"].get<std::size_t>() > 0
+                                  ? fmt::format("{:.3f}", sc["multimodal_valid"].get<double>())
+                                  : std::string("–"),
+                              sc["unimodal_frames"].get<std::size_t>(),
+                              sc["multimodal_frames"].get<std::size_t>());
+        }
+        md << "\n";
+    }
     md << "\n| figure | value |\n|---|---|\n";
     for (const char* k :
          {"qhebb_frame_us", "cnn_frame_us", "cnn_over_qhebb_frame_cost", "qhebb_multimodal_valid",
@@ -749,7 +796,7 @@ int run_peers(const Options& o) {
             m.train_per_sample_us = 1e6 * m.train_s / static_cast<double>(d.train.size());
             if (m.kind == "online") m.frame_us = m.train_per_sample_us;
             m.predict_us = 1e6 * m.predict_s / static_cast<double>(d.test.size());
-            score(d, m);
+            score(d, splits, m);
         }
         methods.push_back(std::move(m));
     };
