@@ -87,17 +87,20 @@ void check_report(const fs::path& out) {
         }
         // Per scenario: the tiny dataset's two, whose frames make up the pooled figures.
         std::size_t unimodal = 0, multimodal = 0;
-        double squared = 0;
+        double squared = 0, valid_frames = 0;
         std::set<std::string> scenarios;
         for (const auto& [scenario, sc] : m["scenarios"].items()) {
             scenarios.insert(scenario);
             const auto n = sc["unimodal_frames"].get<std::size_t>();
             unimodal += n, multimodal += sc["multimodal_frames"].get<std::size_t>();
             squared += static_cast<double>(n) * std::pow(sc["unimodal_rmse"].get<double>(), 2);
+            valid_frames += static_cast<double>(sc["multimodal_frames"].get<std::size_t>()) *
+                            sc["multimodal_valid"].get<double>();
         }
         EXPECT_EQ(scenarios, (std::set<std::string>{"fork", "obstacle"})) << name;
         EXPECT_EQ(unimodal + multimodal, j["dataset"]["test_frames"].get<std::size_t>()) << name;
         EXPECT_NEAR(std::sqrt(squared / static_cast<double>(unimodal)), rmse, 1e-9) << name;
+        EXPECT_NEAR(valid_frames / static_cast<double>(multimodal), valid, 1e-9) << name;
     }
     EXPECT_EQ(names, (std::set<std::string>{"qhebb", "ridge", "rtrees", "knearest", "ann_mlp",
                                             "cnn_offline", "cnn_online"}));

@@ -6,6 +6,7 @@
 // the frame).
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdint>
 #include <memory>
@@ -107,23 +108,33 @@ void BM_Lesson(benchmark::State& state) {
 }
 BENCHMARK(BM_Lesson);
 
-// Bandwidth figures of a hot path timed by `run` (the loop over the benchmark's state): the
-// bytes it touches per call, what it achieves, and STREAM's copy and triad over the same
-// working set (the learner's size), measured in the same run; the ratio is achieved / triad.
-template <class Run>
+// Bandwidth figures of a hot path, `call` timed one call per iteration: the bytes it touches per
+// call; what it achieves at its best call (as STREAM reports the best of its passes) and on
+// average; STREAM's copy and triad over the same working set (the learner's size), measured in
+// the same run. bandwidth_ratio is the best call's against the triad, mean_bandwidth_ratio the
+// average's.
+template <class Call>
 void roofline(benchmark::State& state, const solar::bench::Traffic& traffic,
-              std::size_t working_set_bytes, Run run) {
-    const auto t0 = std::chrono::steady_clock::now();
-    run();
-    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    const double achieved = traffic.bytes() * static_cast<double>(state.iterations()) / s / 1e9;
+              std::size_t working_set_bytes, Call call) {
+    double best_s = 1e30, total_s = 0;
+    for (auto _ : state) {
+        const auto t0 = std::chrono::steady_clock::now();
+        call();
+        const double s =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        best_s = std::min(best_s, s), total_s += s;
+    }
+    const double best = traffic.bytes() / best_s / 1e9;
+    const double mean = traffic.bytes() * static_cast<double>(state.iterations()) / total_s / 1e9;
     const double triad = solar::bench::stream_gbps(solar::bench::Stream::kTriad, working_set_bytes);
     state.counters["touched_bytes"] = traffic.bytes();
-    state.counters["achieved_GBps"] = achieved;
+    state.counters["achieved_GBps"] = best;
+    state.counters["mean_GBps"] = mean;
     state.counters["copy_GBps"] =
         solar::bench::stream_gbps(solar::bench::Stream::kCopy, working_set_bytes);
     state.counters["triad_GBps"] = triad;
-    state.counters["bandwidth_ratio"] = achieved / triad;
+    state.counters["bandwidth_ratio"] = best / triad;
+    state.counters["mean_bandwidth_ratio"] = mean / triad;
 }
 
 // The lesson's parts: each learner's update (with its bandwidth) and the regression's training.
@@ -134,9 +145,7 @@ void update_bench(benchmark::State& state, Learner& learner, Layout layout, floa
     const auto u = solar::learn::output_from<float, Learner::kOutputs>(enc.encode(y));
     const auto& v = g_brain.features.input;
     roofline(state, solar::bench::qhebb_update_traffic<Learner::kOutputs, float>(v, u),
-             sizeof(Learner), [&] {
-                 for (auto _ : state) learner.update(v, u);
-             });
+             sizeof(Learner), [&] { learner.update(v, u); });
 }
 void BM_LessonSteer(benchmark::State& state) {
     update_bench(state, g_brain.steer, cfg::SteerLayout(-1.f, 1.f), 0.1f);
@@ -154,10 +163,8 @@ void BM_PredictSteer(benchmark::State& state) {
     solar::channels::Dense<float, cfg::kSteerChannels> u;
     roofline(state, solar::bench::qhebb_predict_traffic<cfg::kSteerChannels, float>(v),
              sizeof(cfg::SteerLearner), [&] {
-                 for (auto _ : state) {
-                     g_brain.steer.predict(v, u);
-                     benchmark::DoNotOptimize(u.data());
-                 }
+                 g_brain.steer.predict(v, u);
+                 benchmark::DoNotOptimize(u.data());
              });
 }
 BENCHMARK(BM_PredictSteer);

@@ -451,6 +451,8 @@ void run_qhebb(const Data& d, const Split& sp, Method& m, QhebbParts& parts, Car
 
 // The steering update against the bandwidth reference, as solar-bench-drive's BM_LessonSteer:
 // the car's last input, the bytes the update touches, STREAM's triad over the learner's size.
+// Like the triad (the best of its passes, as STREAM reports it) the update is timed one call at
+// a time and the best call counts; the mean over the calls is reported beside it.
 double update_bandwidth_ratio(CarLearner& car, nlohmann::json& params) {
     const channels::Encoder<channels::Cos2Basis, cfg::SteerLayout> enc(
         cfg::SteerLayout(cfg::kSteerLo, cfg::kSteerHi));
@@ -458,12 +460,18 @@ double update_bandwidth_ratio(CarLearner& car, nlohmann::json& params) {
     const auto& v = car.brain().features.input;
     const double bytes = bench::qhebb_update_traffic<cfg::kSteerChannels, float>(v, u).bytes();
     constexpr int kUpdates = 300;
-    const auto t0 = Clock::now();
-    for (int i = 0; i < kUpdates; ++i) car.brain().steer.update(v, u);
-    const double achieved = bytes * kUpdates / seconds_since(t0) / 1e9;
+    double best_s = 1e30, total_s = 0;
+    for (int i = 0; i < kUpdates; ++i) {
+        const auto t0 = Clock::now();
+        car.brain().steer.update(v, u);
+        const double s = seconds_since(t0);
+        best_s = std::min(best_s, s), total_s += s;
+    }
+    const double achieved = bytes / best_s / 1e9;
     const double triad = bench::stream_gbps(bench::Stream::kTriad, sizeof(cfg::SteerLearner));
     params["update_touched_bytes"] = bytes;
     params["update_achieved_GBps"] = achieved;
+    params["update_mean_GBps"] = bytes * kUpdates / total_s / 1e9;
     params["triad_GBps"] = triad;
     return achieved / triad;
 }
@@ -717,10 +725,14 @@ std::string markdown(const nlohmann::json& j) {
                 continue;
             }
             const auto& sc = m["scenarios"][n];
-            md << fmt::format(" {:.3f} / {} ({} / {}) |", sc["unimodal_rmse"].get<double>(),
-                              sc["multimodal_frames"].get<std::size_t>() > 0
-                                  ? fmt::format("{:.3f}", sc["multimodal_valid"].get<double>())
-                                  : std::string("–"),
+            const auto score_or_dash = [&](const char* frames, const char* key) {
+                return sc[frames].get<std::size_t>() > 0
+                           ? fmt::format("{:.3f}", sc[key].get<double>())
+                           : std::string("–");
+            };
+            md << fmt::format(" {} / {} ({} / {}) |",
+                              score_or_dash("unimodal_frames", "unimodal_rmse"),
+                              score_or_dash("multimodal_frames", "multimodal_valid"),
                               sc["unimodal_frames"].get<std::size_t>(),
                               sc["multimodal_frames"].get<std::size_t>());
         }

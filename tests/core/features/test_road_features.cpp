@@ -3,9 +3,11 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <random>
+#include <span>
 #include <vector>
 
 #include "solar/features/road_features.hpp"
@@ -54,6 +56,46 @@ TEST(AreaDownsample, MatchesOverlapIntegrationForFractionalRatios) {
     ASSERT_TRUE((solar::features::area_downsample<32, 16>({img.data(), w, h, w, 1}, top, grid)));
     const auto ref = reference(img, w, h, top, 32, 16);
     for (std::size_t i = 0; i < grid.size(); ++i) EXPECT_NEAR(grid[i], ref[i], 1e-3) << i;
+}
+
+// Both ways of summing (given a scratch row, a band of rows first; without, every cell's span of
+// every row on its own) give the overlap integral's means, channel by channel, and for bytes the
+// same means.
+TEST(AreaDownsample, BandsAndCellsGiveTheOverlapIntegralsMeans) {
+    for (const int w : {98, 160, 173, 320}) {
+        const int h = 96, top = 37;
+        const auto img = noise_image(w * 3, h, static_cast<unsigned>(w));
+        const ImageView view{img.data(), w, h, w * 3, 3};
+        std::vector<float> band(static_cast<std::size_t>(w * 3));
+        solar::features::Grid<32, 16> r{}, g{}, b{}, cr{}, cg{}, cb{};
+        ASSERT_TRUE(
+            (solar::features::area_downsample_rgb<32, 16, float>(view, top, r, g, b, band)));
+        ASSERT_TRUE((solar::features::area_downsample_rgb<32, 16, float>(view, top, cr, cg, cb)));
+        const std::array<const solar::features::Grid<32, 16>*, 3> banded{&r, &g, &b},
+            celled{&cr, &cg, &cb};
+        for (std::size_t c = 0; c < 3; ++c) {
+            std::vector<std::uint8_t> plane(static_cast<std::size_t>(w * h));
+            for (std::size_t i = 0; i < plane.size(); ++i) plane[i] = img[3 * i + c];
+            const auto ref = reference(plane, w, h, top, 32, 16);
+            for (std::size_t k = 0; k < ref.size(); ++k) {
+                EXPECT_NEAR((*banded[c])[k], ref[k], 1e-3) << w << " " << c << " " << k;
+                EXPECT_EQ((*banded[c])[k], (*celled[c])[k]) << w << " " << c << " " << k;
+            }
+        }
+        // Grey the same way, and a scratch row too short for the frame sums per cell.
+        solar::features::Grid<32, 16> grey{}, grey_cells{}, grey_short{};
+        const ImageView luma{img.data(), w, h, w, 1};
+        ASSERT_TRUE((solar::features::area_downsample<32, 16, float>(luma, top, grey, band)));
+        ASSERT_TRUE((solar::features::area_downsample<32, 16, float>(luma, top, grey_cells)));
+        ASSERT_TRUE((solar::features::area_downsample<32, 16, float>(
+            luma, top, grey_short, std::span<float>(band).first(static_cast<std::size_t>(w - 1)))));
+        const auto ref = reference(img, w, h, top, 32, 16);  // rows of w bytes: stride w
+        for (std::size_t k = 0; k < ref.size(); ++k) {
+            EXPECT_NEAR(grey[k], ref[k], 1e-3) << w << " " << k;
+            EXPECT_EQ(grey[k], grey_cells[k]) << w << " " << k;
+            EXPECT_EQ(grey_short[k], grey_cells[k]) << w << " " << k;
+        }
+    }
 }
 
 TEST(AreaDownsample, UniformStaysUniformAndStrideIsHonoured) {
@@ -258,38 +300,21 @@ TEST(RoadFeatures, YuyvConversionAgreesWithOpenCv) {
     EXPECT_EQ(off, 0);
 }
 
-// Both ways of summing RGB (a band of rows first where a row fits kBandValues, per cell and row
-// for wider frames) give OpenCV's means, channel by channel.
-TEST(AreaDownsample, RgbOfEveryWidthAgreesWithOpenCvInterArea) {
-    for (const int w : {160, 682, 683, 1024}) {  // 3 w > kBandValues from 683 on
-        const int h = 96, top = 37;
-        const auto img = noise_image(w * 3, h, static_cast<unsigned>(w));
-        const cv::Mat m(h, w, CV_8UC3, const_cast<std::uint8_t*>(img.data()));
-        cv::Mat small;
-        cv::resize(m.rowRange(top, h), small, {32, 16}, 0, 0, cv::INTER_AREA);
-        solar::features::Grid<32, 16> r{}, g{}, b{};
-        ASSERT_TRUE((solar::features::area_downsample_rgb<32, 16, float>(
-            {img.data(), w, h, w * 3, 3}, top, r, g, b)));
-        for (int i = 0; i < 32 * 16; ++i) {
-            const auto k = static_cast<std::size_t>(i);
-            const cv::Vec3b o = small.at<cv::Vec3b>(i / 32, i % 32);
-            EXPECT_NEAR(r[k], o[0], 0.51) << w << " " << i;
-            EXPECT_NEAR(g[k], o[1], 0.51) << w << " " << i;
-            EXPECT_NEAR(b[k], o[2], 0.51) << w << " " << i;
-        }
-    }
-}
-
 TEST(AreaDownsample, AgreesWithOpenCvInterArea) {
     const int w = 160, h = 120, top = 61;
     auto img = noise_image(w, h, 5);
     const cv::Mat m(h, w, CV_8UC1, img.data());
     cv::Mat small;
     cv::resize(m.rowRange(top, h), small, {32, 16}, 0, 0, cv::INTER_AREA);
-    solar::features::Grid<32, 16> grid{};
+    solar::features::Grid<32, 16> grid{}, banded{};
+    std::vector<float> band(static_cast<std::size_t>(w));
     ASSERT_TRUE((solar::features::area_downsample<32, 16>({img.data(), w, h, w, 1}, top, grid)));
-    for (int i = 0; i < 32 * 16; ++i)  // OpenCV rounds to 8 bits
+    ASSERT_TRUE((solar::features::area_downsample<32, 16, float>({img.data(), w, h, w, 1}, top,
+                                                                 banded, band)));
+    for (int i = 0; i < 32 * 16; ++i) {  // OpenCV rounds to 8 bits
         EXPECT_NEAR(grid[static_cast<std::size_t>(i)], small.data[i], 0.51) << i;
+        EXPECT_NEAR(banded[static_cast<std::size_t>(i)], small.data[i], 0.51) << i;
+    }
 }
 #endif
 

@@ -553,6 +553,64 @@ TEST(QHebbSelfAssessment, TheMatchFromAPredictionsProjectionIsTheMatchOfItsInput
     EXPECT_EQ(learner->match(projection, output_from<double, kK>(kOutEnc.encode(0.1))), 0.0);
 }
 
+// The same for the drive's kind of learner (float, 15 outputs, the cubed KL weights; SIMD
+// packets where the machine has them), whose weights are the cubed divergence of each column
+// from the marginal, and 0 for a column never seen.
+TEST(QHebbSelfAssessment, TheDrivesKindOfLearnerMatchesFromItsPredictionToo) {
+    constexpr int kOut = 15;
+    using FloatLearner = QHebb<kM, kOut, float>;
+    using FloatIn = SparseInput<float, kM, 3 * kPix>;
+    const ch::Encoder<ch::Cos2Basis, ch::LinearLayout<float, kPixCh>> pix({0.f, 1.f});
+    const ch::Encoder<ch::Cos2Basis, ch::LinearLayout<float, kOut>> out({-1.f, 1.f});
+    auto in = [&](float x0, float x1) {
+        FloatIn v;
+        v.add(pix.encode(x0), 0);
+        v.add(pix.encode(x1), kPixCh);
+        v.add(pix.encode(1 - x0), 2 * kPixCh);  // the fourth pixel is never seen
+        return v;
+    };
+    auto learner = std::make_unique<FloatLearner>();
+    Params p;
+    p.weighting = Weighting::kDivergence;
+    p.divergence_power = 3;
+    p.gamma = 0.01;
+    ASSERT_TRUE(learner->reset(p));
+    std::mt19937_64 rng(4);
+    std::uniform_real_distribution<float> unit(0.f, 1.f);
+    for (int n = 0; n < 2000; ++n) {
+        const float x = unit(rng), x1 = unit(rng);
+        learner->update(in(x, x1), output_from<float, kOut>(out.encode(x < 0.5f ? -0.5f : 0.5f)));
+    }
+    double total = 0;
+    for (int k = 0; k < kOut; ++k) total += static_cast<double>(learner->output_marginal(k));
+    for (int j = 0; j < kM; ++j) {
+        double sum = 0, kl = 0;
+        for (int k = 0; k < kOut; ++k) sum += static_cast<double>(learner->linkage(k, j));
+        for (int k = 0; k < kOut; ++k) {
+            const double pk = static_cast<double>(learner->linkage(k, j)) / sum,
+                         mk = static_cast<double>(learner->output_marginal(k)) / total;
+            if (pk > 0) kl += pk * std::log(pk / mk);
+        }
+        const double expected = sum > 0 ? std::pow(std::max(kl, 0.0), 3) : 0.0;
+        EXPECT_NEAR(static_cast<double>(learner->column_weight(j)), expected, 1e-4 * (1 + expected))
+            << j;
+        if (j >= 3 * kPixCh) {
+            EXPECT_EQ(learner->column_weight(j), 0.f) << j;
+        }
+    }
+    for (const auto& [x, y] : {std::pair{0.2f, -0.5f}, {0.8f, 0.5f}, {0.45f, -0.4f}}) {
+        const FloatIn v = in(x, 0.3f);
+        const auto a = output_from<float, kOut>(out.encode(y));
+        FloatLearner::Output plain, fused;
+        FloatLearner::Projection projection;
+        ASSERT_TRUE(learner->predict(v, plain));
+        ASSERT_TRUE(learner->predict(v, fused, 3, &projection));
+        EXPECT_EQ(fused, plain);
+        EXPECT_EQ(learner->match(projection, a), learner->match(v, a)) << x << " " << y;
+        EXPECT_GT(learner->match(projection, a), 0.f);
+    }
+}
+
 TEST(QHebbPrior, StayingNearThePreviousCommandPicksTheBranchTheCarIsOn) {
     const auto learner = train_fork(3000, 9);
     ch::Dense<double, kK> u;

@@ -10,6 +10,7 @@
 #include <concepts>
 #include <cstddef>
 #include <cstdint>
+#include <span>
 #include <type_traits>
 #include <utility>
 
@@ -122,8 +123,9 @@ struct PixelSpans {
 };
 
 // The same where the C values are the pixel's own C bytes (luma, or R, G and B), in floating
-// point: the inner pixels are summed as integers (exactly), then added to the two ends'
-// coverage-weighted values; PixelSpans rounds once per pixel instead.
+// point: a cell's inner pixels are summed as integers (exactly), then added to the two ends'
+// coverage-weighted values; PixelSpans rounds once per pixel instead. add_row sums a whole row
+// into a band of rows (area_downsample_bands).
 template <int C, std::floating_point S>
 struct ByteSpans {
     using A = num::Wide<S>;
@@ -156,27 +158,21 @@ struct ByteSpans {
     }
 };
 
-// How many values (pixels times C) a row may hold for area_downsample_spans to sum the rows of a
-// band first (a buffer of as many floats on the stack, 8 KB: 682 RGB or YUYV pixels, 2048 grey
-// ones); a wider image is summed per cell and row instead.
-inline constexpr int kBandValues = 2048;
-
-// Floating point, a row of the image within kBandValues: each band of rows (one row of cells) is
-// summed down first, every row weighted by its coverage in one pass along it (spans.add_row),
-// then across each cell's span, its end pixels weighted by their coverage. The sums per cell
-// and row (area_downsample_spans' other path) in another order: solar-bench-drive's features 54 ->
-// 33 µs on the drive's 160 x 120 RGB frames, and the same means for bytes (measured: every cell of
-// 400 random grey and RGB images, widths 98 to 320); YUYV's fractional RGB values round
-// differently, within 5e-5 of 255.
+// Floating point, with a caller's scratch row `band` of at least the image's width times C
+// values: each band of rows (one row of cells) is summed down first, every row weighted by its
+// coverage in one pass along it (spans.add_row), then across each cell's span, its end pixels
+// weighted by their coverage. The sums of the per-cell path (area_downsample_spans without a
+// band) in another order, several times faster; for grey and RGB bytes the same means (every
+// cell of 400 random images, widths 98 to 320, compared), for values computed per pixel (luma of
+// RGB, YUYV's RGB) within float rounding of them (5e-5 of 255 measured).
 template <int W, int H, int C, std::floating_point S, class SpanFn>
 void area_downsample_bands(const ImageView& img, int top_row,
                            const std::array<Span<S>, static_cast<std::size_t>(W)>& xs,
                            const std::array<Span<S>, static_cast<std::size_t>(H)>& ys,
                            num::Wide<S> cell_area,
                            const std::array<Grid<W, H, S>*, static_cast<std::size_t>(C)>& out,
-                           const SpanFn& spans) noexcept {
+                           const SpanFn& spans, std::span<num::Wide<S>> band) noexcept {
     using A = num::Wide<S>;
-    std::array<A, static_cast<std::size_t>(kBandValues)> band;
     const auto n = static_cast<std::size_t>(img.width * C);
     for (int cy = 0; cy < H; ++cy) {
         const Span<S>& sy = ys[static_cast<std::size_t>(cy)];
@@ -188,12 +184,11 @@ void area_downsample_bands(const ImageView& img, int top_row,
         }
         for (int cx = 0; cx < W; ++cx) {
             const Span<S>& sx = xs[static_cast<std::size_t>(cx)];
-            const A* first = &band[static_cast<std::size_t>(sx.first * C)];
-            const A* last = &band[static_cast<std::size_t>(sx.last * C)];
+            const auto at = [&](int x, int c) { return band[static_cast<std::size_t>(x * C + c)]; };
             for (int c = 0; c < C; ++c) {
-                A sum = A(sx.w_first) * first[c];
-                for (const A* p = first + C + c; p < last; p += C) sum += *p;
-                if (sx.last > sx.first) sum += A(sx.w_last) * last[c];
+                A sum = A(sx.w_first) * at(sx.first, c);
+                for (int x = sx.first + 1; x < sx.last; ++x) sum += at(x, c);
+                if (sx.last > sx.first) sum += A(sx.w_last) * at(sx.last, c);
                 (*out[static_cast<std::size_t>(c)])[static_cast<std::size_t>(cy * W + cx)] =
                     S(sum / cell_area);
             }
@@ -203,11 +198,13 @@ void area_downsample_bands(const ImageView& img, int top_row,
 
 // Cell means over the W x H cells of the rows [top_row, height) of `img`, of the C values per
 // pixel whose span sums `spans` (PixelSpans, ByteSpans) adds up. False (`out` untouched) for an
-// unusable image or ROI.
+// unusable image or ROI. In floating point, given a scratch `band` of at least width x C values
+// (RoadFeatures keeps one of kBandValues), the rows of a band are summed first
+// (area_downsample_bands); else every cell's span of every row is summed on its own.
 template <int W, int H, int C, num::Real S, class SpanFn>
 bool area_downsample_spans(const ImageView& img, int top_row,
                            const std::array<Grid<W, H, S>*, static_cast<std::size_t>(C)>& out,
-                           const SpanFn& spans) noexcept {
+                           const SpanFn& spans, std::span<num::Wide<S>> band = {}) noexcept {
     using A = num::Wide<S>;
     if (!img.valid() || top_row < 0 || img.height - top_row < H || img.width < W) return false;
     std::array<Span<S>, static_cast<std::size_t>(W)> xs{};
@@ -217,8 +214,8 @@ bool area_downsample_spans(const ImageView& img, int top_row,
     const A cell_area = A(img.width) / A(W) * (A(img.height - top_row) / A(H));
     const S one{1};
     if constexpr (std::is_floating_point_v<S>) {
-        if (img.width * C <= kBandValues) {
-            area_downsample_bands<W, H, C, S>(img, top_row, xs, ys, cell_area, out, spans);
+        if (band.size() >= static_cast<std::size_t>(img.width) * C) {
+            area_downsample_bands<W, H, C, S>(img, top_row, xs, ys, cell_area, out, spans, band);
             return true;
         }
     }
@@ -249,49 +246,59 @@ bool area_downsample_spans(const ImageView& img, int top_row,
 template <int W, int H, int C, num::Real S, class PixelFn>
 bool area_downsample_with(const ImageView& img, int top_row,
                           const std::array<Grid<W, H, S>*, static_cast<std::size_t>(C)>& out,
-                          PixelFn pixel) noexcept {
+                          PixelFn pixel, std::span<num::Wide<S>> band = {}) noexcept {
     return area_downsample_spans<W, H, C, S>(img, top_row, out,
-                                             PixelSpans<C, S, PixelFn>{std::move(pixel)});
+                                             PixelSpans<C, S, PixelFn>{std::move(pixel)}, band);
 }
 
 // Mean intensity (0..255) of each of W x H cells of the rows [top_row, height) of `img`
-// (RGB is converted to luma first, BT.601 as OpenCV's RGB2GRAY; YUYV through its RGB).
+// (RGB is converted to luma first, BT.601 as OpenCV's RGB2GRAY; YUYV through its RGB); `band`
+// as area_downsample_spans'.
 template <int W, int H, num::Real S>
-bool area_downsample(const ImageView& img, int top_row, Grid<W, H, S>& out) noexcept {
+bool area_downsample(const ImageView& img, int top_row, Grid<W, H, S>& out,
+                     std::span<num::Wide<S>> band = {}) noexcept {
     const auto luma = [](S r, S g, S b) {
         return lit<S>(0.299f) * r + lit<S>(0.587f) * g + lit<S>(0.114f) * b;
     };
     if (img.channels == 2)
-        return area_downsample_with<W, H, 1, S>(img, top_row, {&out},
-                                                [&](const std::uint8_t* row, int x, S* v) noexcept {
-                                                    const Rgb<S> c = yuyv_pixel<S>(row, x);
-                                                    v[0] = luma(c.r, c.g, c.b);
-                                                });
+        return area_downsample_with<W, H, 1, S>(
+            img, top_row, {&out},
+            [&](const std::uint8_t* row, int x, S* v) noexcept {
+                const Rgb<S> c = yuyv_pixel<S>(row, x);
+                v[0] = luma(c.r, c.g, c.b);
+            },
+            band);
     if constexpr (std::is_floating_point_v<S>) {
         if (img.channels == 1)
-            return area_downsample_spans<W, H, 1, S>(img, top_row, {&out}, ByteSpans<1, S>{});
+            return area_downsample_spans<W, H, 1, S>(img, top_row, {&out}, ByteSpans<1, S>{}, band);
     }
     const int n = img.channels;
     return area_downsample_with<W, H, 1, S>(
-        img, top_row, {&out}, [&](const std::uint8_t* row, int x, S* v) noexcept {
+        img, top_row, {&out},
+        [&](const std::uint8_t* row, int x, S* v) noexcept {
             const std::uint8_t* p = row + x * n;
             v[0] = n == 1 ? S(p[0]) : luma(S(p[0]), S(p[1]), S(p[2]));
-        });
+        },
+        band);
 }
 
-// Mean R, G and B (0..255) of each cell; false unless `img` is in colour (RGB or YUYV).
+// Mean R, G and B (0..255) of each cell; false unless `img` is in colour (RGB or YUYV); `band`
+// as area_downsample_spans'.
 template <int W, int H, num::Real S>
 bool area_downsample_rgb(const ImageView& img, int top_row, Grid<W, H, S>& r, Grid<W, H, S>& g,
-                         Grid<W, H, S>& b) noexcept {
+                         Grid<W, H, S>& b, std::span<num::Wide<S>> band = {}) noexcept {
     if (img.channels == 2)
-        return area_downsample_with<W, H, 3, S>(img, top_row, {&r, &g, &b},
-                                                [](const std::uint8_t* row, int x, S* v) noexcept {
-                                                    const Rgb<S> c = yuyv_pixel<S>(row, x);
-                                                    v[0] = c.r, v[1] = c.g, v[2] = c.b;
-                                                });
+        return area_downsample_with<W, H, 3, S>(
+            img, top_row, {&r, &g, &b},
+            [](const std::uint8_t* row, int x, S* v) noexcept {
+                const Rgb<S> c = yuyv_pixel<S>(row, x);
+                v[0] = c.r, v[1] = c.g, v[2] = c.b;
+            },
+            band);
     if (img.channels != 3) return false;
     if constexpr (std::is_floating_point_v<S>)
-        return area_downsample_spans<W, H, 3, S>(img, top_row, {&r, &g, &b}, ByteSpans<3, S>{});
+        return area_downsample_spans<W, H, 3, S>(img, top_row, {&r, &g, &b}, ByteSpans<3, S>{},
+                                                 band);
     return area_downsample_with<W, H, 3, S>(img, top_row, {&r, &g, &b},
                                             [](const std::uint8_t* row, int x, S* v) noexcept {
                                                 const std::uint8_t* p = row + 3 * x;
@@ -386,6 +393,11 @@ struct RoadFeatures {
     using Thumb = Eigen::Matrix<S, kRegressors, 1>;
     using Cells = Grid<W, H, S>;
 
+    // How many values (pixels times values per pixel) a frame's row may hold for the rows of a
+    // band of cells to be summed first (area_downsample_bands: 682 RGB or YUYV pixels, 2048 grey
+    // ones); floating point only. A wider frame, and fixed point, are summed per cell.
+    static constexpr std::size_t kBandValues = std::is_floating_point_v<S> ? 2048 : 0;
+
     Cells grid{};                      // luma (after gain normalisation)
     Cells excess_green{}, red_blue{};  // chromaticity (WithChroma only)
     Cells texture{};                   // texture energy (WithTexture only)
@@ -461,6 +473,8 @@ struct RoadFeatures {
     }
 
 private:
+    std::array<num::Wide<S>, kBandValues> band_{};  // the downsampling's scratch row
+
     [[nodiscard]] static bool colour(const ImageView& img) noexcept {
         return img.channels == 3 || img.channels == 2;  // RGB or YUYV
     }
@@ -470,7 +484,7 @@ private:
                 Cells& r = excess_green;  // R, G, B in the chroma grids and the luma grid
                 Cells& g = grid;
                 Cells& b = red_blue;
-                if (!area_downsample_rgb<W, H>(img, top_row, r, g, b)) return false;
+                if (!area_downsample_rgb<W, H>(img, top_row, r, g, b, band_)) return false;
                 for (std::size_t i = 0; i < grid.size(); ++i) {
                     const S rr = r[i], gg = g[i], bb = b[i];
                     const Chroma<S> c = Chroma<S>::of(rr, gg, bb);
@@ -484,7 +498,7 @@ private:
             excess_green.fill(S{0});
             red_blue.fill(S{0});
         }
-        return area_downsample<W, H>(img, top_row, grid);
+        return area_downsample<W, H>(img, top_row, grid, band_);
     }
 
     // Averaging 2 x 2 equal cells is the area downsampling of the same rows to half size.

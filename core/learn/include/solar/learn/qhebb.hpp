@@ -255,6 +255,8 @@ public:
     static constexpr int kOutputs = K;
     // What match() needs of an input, whatever the action: t = C v under the lazy scale (zero in
     // the padding) and ‖v‖²; from project(), or from predict() in its pass over the columns.
+    // Valid until the learner next changes (an update, reinforcement or restore): match() pairs
+    // it with the current Gram matrix.
     struct Projection {
         std::array<Acc, static_cast<std::size_t>(kRows)> t{};
         Acc vv{0};
@@ -593,7 +595,7 @@ private:
 
     // How far ahead of the column it reads the prediction asks for one (the active columns lie
     // scattered over megabytes; a frame's features have just pushed them out of the caches).
-    static constexpr int kPredictAhead = 16;
+    static constexpr int kPredictAheadColumns = 16;
 
     template <class In>
     void accumulate_prediction(const In& v, Output& u, bool weighted, const LogMarginal& lm,
@@ -606,8 +608,9 @@ private:
         for (int e = 0; e < v.count; ++e) {
             const int j = v.index[static_cast<std::size_t>(e)];
             if constexpr (kPacketPredict) {
-                if (e + kPredictAhead < v.count)
-                    prefetch_prediction(v.index[static_cast<std::size_t>(e + kPredictAhead)]);
+                if (e + kPredictAheadColumns < v.count)
+                    prefetch_prediction(
+                        v.index[static_cast<std::size_t>(e + kPredictAheadColumns)]);
             }
             if (projection) projecting.add(v.value[static_cast<std::size_t>(e)], &root_[at(0, j)]);
             Weight f = num::mul<Weight>(weighted ? weight_of(j, lm, power) : Weight{1},
@@ -952,7 +955,8 @@ private:
     // Asks for what the prediction reads of column j: its roots, sum and Σ p log p.
     void prefetch_prediction(int j) const noexcept {
         __builtin_prefetch(&root_[at(0, j)]);
-        __builtin_prefetch(&root_[at(K - 1, j)]);
+        __builtin_prefetch(
+            &root_[at(kRows - 1, j)]);  // the last packet's end (kPad past the last column)
         __builtin_prefetch(&colsum_[static_cast<std::size_t>(j)]);
         __builtin_prefetch(&negentropy_[static_cast<std::size_t>(j)]);
     }
