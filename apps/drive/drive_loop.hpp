@@ -490,7 +490,7 @@ private:
         // divergence); elsewhere the learner's own power lets the most specific inputs decide
         // (config.hpp).
         // The same pass over the input's columns projects the input for the self-assessment.
-        typename config::SteerLearner::Projection projection;
+        config::SteerLearner::Projection projection;
         if (!b_.steer.predict(
                 b_.features.input, u,
                 prior ? config::kPriorDivergencePower : b_.steer.params().divergence_power,

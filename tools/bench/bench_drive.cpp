@@ -116,16 +116,10 @@ BENCHMARK(BM_Lesson);
 template <class Call>
 void roofline(benchmark::State& state, const solar::bench::Traffic& traffic,
               std::size_t working_set_bytes, Call call) {
-    double best_s = 1e30, total_s = 0;
-    for (auto _ : state) {
-        const auto t0 = std::chrono::steady_clock::now();
-        call();
-        const double s =
-            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        best_s = std::min(best_s, s), total_s += s;
-    }
-    const double best = traffic.bytes() / best_s / 1e9;
-    const double mean = traffic.bytes() * static_cast<double>(state.iterations()) / total_s / 1e9;
+    solar::bench::CallTimes times;
+    for (auto _ : state) times.time(call);
+    const double best = times.best_gbps(traffic.bytes());
+    const double mean = times.mean_gbps(traffic.bytes());
     const double triad = solar::bench::stream_gbps(solar::bench::Stream::kTriad, working_set_bytes);
     state.counters["touched_bytes"] = traffic.bytes();
     state.counters["achieved_GBps"] = best;

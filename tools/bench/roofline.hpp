@@ -87,6 +87,25 @@ Traffic qhebb_predict_traffic(const Input& v) {
     return t;
 }
 
+// A hot path timed one call at a time: its best call (as STREAM reports the best of its passes)
+// and its mean, as bandwidth over the bytes a call touches.
+struct CallTimes {
+    double best_s = 1e30, total_s = 0;
+    std::size_t calls = 0;
+    template <class Call>
+    void time(Call&& call) {
+        const auto t0 = std::chrono::steady_clock::now();
+        call();
+        const double s =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        best_s = std::min(best_s, s), total_s += s, ++calls;
+    }
+    [[nodiscard]] double best_gbps(double bytes) const noexcept { return bytes / best_s / 1e9; }
+    [[nodiscard]] double mean_gbps(double bytes) const noexcept {
+        return bytes * static_cast<double>(calls) / total_s / 1e9;
+    }
+};
+
 // STREAM's copy (a = b) and triad (a = b + s c) over float arrays that together take
 // `working_set_bytes`; bytes counted as STREAM counts them (each array element read or
 // written once per pass). The best of `passes` timed passes, in GB/s. Eigen's whole-array

@@ -460,18 +460,13 @@ double update_bandwidth_ratio(CarLearner& car, nlohmann::json& params) {
     const auto& v = car.brain().features.input;
     const double bytes = bench::qhebb_update_traffic<cfg::kSteerChannels, float>(v, u).bytes();
     constexpr int kUpdates = 300;
-    double best_s = 1e30, total_s = 0;
-    for (int i = 0; i < kUpdates; ++i) {
-        const auto t0 = Clock::now();
-        car.brain().steer.update(v, u);
-        const double s = seconds_since(t0);
-        best_s = std::min(best_s, s), total_s += s;
-    }
-    const double achieved = bytes / best_s / 1e9;
+    bench::CallTimes times;
+    for (int i = 0; i < kUpdates; ++i) times.time([&] { car.brain().steer.update(v, u); });
+    const double achieved = times.best_gbps(bytes);
     const double triad = bench::stream_gbps(bench::Stream::kTriad, sizeof(cfg::SteerLearner));
     params["update_touched_bytes"] = bytes;
     params["update_achieved_GBps"] = achieved;
-    params["update_mean_GBps"] = bytes * kUpdates / total_s / 1e9;
+    params["update_mean_GBps"] = times.mean_gbps(bytes);
     params["triad_GBps"] = triad;
     return achieved / triad;
 }

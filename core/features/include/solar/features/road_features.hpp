@@ -68,6 +68,10 @@ template <num::Real S = float>
 struct Span {
     int first = 0, last = -1;
     S w_first{0}, w_last{0};  // coverage of the first and last pixel, in pixels (<= 1)
+    // Of pixel i in [first, last]: its share of the cell.
+    [[nodiscard]] S coverage(int i) const noexcept {
+        return i == first ? w_first : (i == last ? w_last : S{1});
+    }
 };
 
 // How `n_src` pixels fall into `n_dst` equal cells (area averaging, as OpenCV's INTER_AREA).
@@ -178,7 +182,7 @@ void area_downsample_bands(const ImageView& img, int top_row,
         const Span<S>& sy = ys[static_cast<std::size_t>(cy)];
         std::fill_n(band.begin(), n, A{0});
         for (int y = sy.first; y <= sy.last; ++y) {
-            const A wy{y == sy.first ? sy.w_first : (y == sy.last ? sy.w_last : S{1})};
+            const A wy{sy.coverage(y)};
             spans.add_row(img.data + static_cast<std::ptrdiff_t>(top_row + y) * img.stride_bytes,
                           img.width, wy, band.data());
         }
@@ -212,7 +216,6 @@ bool area_downsample_spans(const ImageView& img, int top_row,
     area_spans<W, S>(img.width, xs);
     area_spans<H, S>(img.height - top_row, ys);
     const A cell_area = A(img.width) / A(W) * (A(img.height - top_row) / A(H));
-    const S one{1};
     if constexpr (std::is_floating_point_v<S>) {
         if (band.size() >= static_cast<std::size_t>(img.width) * C) {
             area_downsample_bands<W, H, C, S>(img, top_row, xs, ys, cell_area, out, spans, band);
@@ -223,7 +226,7 @@ bool area_downsample_spans(const ImageView& img, int top_row,
         const Span<S>& sy = ys[static_cast<std::size_t>(cy)];
         std::array<std::array<A, static_cast<std::size_t>(C)>, static_cast<std::size_t>(W)> acc{};
         for (int y = sy.first; y <= sy.last; ++y) {
-            const A wy{y == sy.first ? sy.w_first : (y == sy.last ? sy.w_last : one)};
+            const A wy{sy.coverage(y)};
             const std::uint8_t* row =
                 img.data + static_cast<std::ptrdiff_t>(top_row + y) * img.stride_bytes;
             for (int cx = 0; cx < W; ++cx) {

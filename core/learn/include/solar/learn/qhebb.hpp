@@ -564,32 +564,43 @@ private:
         return w;
     }
 
-    // Sums t = C v and ‖v‖² for a Projection, in whole packets where the prediction uses them.
-    struct Projecting {
+    // Σ_e w_e C(:, j_e) over columns, in whole packets where the prediction reads them so (what
+    // lies past a column is summed into the padding), else element by element in Acc.
+    struct ColumnSum {
         struct None {};
         std::conditional_t<kPacketPredict, Batch<kRows>, None> packets;
-        std::array<Acc, static_cast<std::size_t>(kRows)> t{};
-        Acc vv{0};
-        Projecting() noexcept {
+        std::array<Acc, static_cast<std::size_t>(kPacketPredict ? 0 : K)> sums{};
+        ColumnSum() noexcept {
             if constexpr (kPacketPredict) packets.setZero();
         }
-        void add(S vj, const Link* col) noexcept {
-            vv += num::mul<Acc>(vj, vj);
+        template <class W>
+        void add(W w, const Link* col) noexcept {
             if constexpr (kPacketPredict) {
-                packets += vj * Eigen::Map<const Batch<kRows>>(col);
+                packets += w * Eigen::Map<const Batch<kRows>>(col);
             } else {
                 for (int k = 0; k < K; ++k)
-                    t[static_cast<std::size_t>(k)] += num::mul<Acc>(vj, col[k]);
+                    sums[static_cast<std::size_t>(k)] += num::mul<Acc>(w, col[k]);
             }
+        }
+        [[nodiscard]] Acc operator[](int k) const noexcept {
+            if constexpr (kPacketPredict)
+                return packets(k);
+            else
+                return sums[static_cast<std::size_t>(k)];
+        }
+    };
+    // t = C v and ‖v‖² for a Projection.
+    struct Projecting {
+        ColumnSum t;
+        Acc vv{0};
+        void add(S vj, const Link* col) noexcept {
+            vv += num::mul<Acc>(vj, vj);
+            t.add(vj, col);
         }
         void finish(Projection& p, int count) const noexcept {
             p.vv = vv;
             p.valid = count > 0;
-            if constexpr (kPacketPredict) {
-                for (int k = 0; k < K; ++k) p.t[static_cast<std::size_t>(k)] = packets(k);
-            } else {
-                p.t = t;
-            }
+            for (int k = 0; k < K; ++k) p.t[static_cast<std::size_t>(k)] = t[k];
         }
     };
 
@@ -600,10 +611,7 @@ private:
     template <class In>
     void accumulate_prediction(const In& v, Output& u, bool weighted, const LogMarginal& lm,
                                int power, Projection* projection) const noexcept {
-        std::array<Acc, static_cast<std::size_t>(K)> acc{};
-        struct None {};
-        std::conditional_t<kPacketPredict, Batch<kRows>, None> packets;  // kPacketPredict's sums
-        if constexpr (kPacketPredict) packets.setZero();
+        ColumnSum votes;
         Projecting projecting;
         for (int e = 0; e < v.count; ++e) {
             const int j = v.index[static_cast<std::size_t>(e)];
@@ -620,20 +628,16 @@ private:
                 if (!(cs > S{0})) continue;
                 f = num::div<Weight>(f, cs);
             }
-            const Link* col = &root_[at(0, j)];
+            // A zero vote is skipped element by element, and added in packets (a branch on it
+            // would be mispredicted half the time).
             if constexpr (!kPacketPredict) {
                 if (f == Weight{0}) continue;
-                for (int k = 0; k < K; ++k)
-                    acc[static_cast<std::size_t>(k)] += num::mul<Acc>(f, col[k]);
-            } else {
-                // In whole packets (what lies past the column is summed into the padding); a
-                // zero vote too (a branch on it would be mispredicted half the time).
-                packets += f * Eigen::Map<const Batch<kRows>>(col);
             }
+            votes.add(f, &root_[at(0, j)]);
         }
         if (projection) projecting.finish(*projection, v.count);
-        if constexpr (kPacketPredict)
-            for (int k = 0; k < K; ++k) acc[static_cast<std::size_t>(k)] = packets(k);
+        std::array<Acc, static_cast<std::size_t>(K)> acc{};
+        for (int k = 0; k < K; ++k) acc[static_cast<std::size_t>(k)] = votes[k];
         if constexpr (kFixed) {
             // Block floating point: û · 2^e with its largest element in [1, 2) (the decoders square
             // sums of three channels: they stay far inside q16_16).
