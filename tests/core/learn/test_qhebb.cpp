@@ -606,6 +606,18 @@ TEST(QHebbSelfAssessment, TheDrivesKindOfLearnerMatchesFromItsPredictionToo) {
         ASSERT_TRUE(learner->predict(v, plain));
         ASSERT_TRUE(learner->predict(v, fused, 3, &projection));
         EXPECT_EQ(fused, plain);
+        // t = C v under the lazy scale, every output channel of it.
+        const double root_scale = std::pow(static_cast<double>(learner->scale()), 0.25);
+        for (int k = 0; k < kOut; ++k) {
+            double cv = 0;
+            for (int e = 0; e < v.count; ++e)
+                cv +=
+                    static_cast<double>(v.value[static_cast<std::size_t>(e)]) *
+                    static_cast<double>(learner->linkage(k, v.index[static_cast<std::size_t>(e)]));
+            EXPECT_NEAR(static_cast<double>(projection.t[static_cast<std::size_t>(k)]) * root_scale,
+                        cv, 1e-5 * (1 + cv))
+                << k;
+        }
         EXPECT_EQ(learner->match(projection, a), learner->match(v, a)) << x << " " << y;
         EXPECT_GT(learner->match(projection, a), 0.f);
     }
