@@ -128,14 +128,14 @@ TEST(AreaDownsample, RefusesUnusableImages) {
     EXPECT_EQ(grid[0], -1.f);
 }
 
-TEST(RoadFeatures, ThreeActiveChannelsPerCellAndThumbnailIsTheHalfGrid) {
+TEST(RoadFeatures, TwoOrThreeActiveChannelsPerCellAndThumbnailIsTheHalfGrid) {
     const int w = 160, h = 120;
     const auto img = noise_image(w, h, 9);
     solar::features::RoadFeatures<32, 16, 7> f;
     ASSERT_TRUE(f.compute({img.data(), w, h, w, 1}, 40));
     EXPECT_TRUE(f.input.valid);
     EXPECT_LE(f.input.count, 3 * 32 * 16);
-    EXPECT_GE(f.input.count, 2 * 32 * 16);  // a value on a channel centre has only 2 non-zero
+    EXPECT_GE(f.input.count, 2 * 32 * 16);  // a code's far tail is left out (kCodeFloor)
     for (int e = 0; e < f.input.count; ++e) {
         const auto j = f.input.index[static_cast<std::size_t>(e)];
         EXPECT_GE(j, 0);
@@ -147,6 +147,48 @@ TEST(RoadFeatures, ThreeActiveChannelsPerCellAndThumbnailIsTheHalfGrid) {
     EXPECT_EQ(f.thumb(16 * 8), 1.f);
     EXPECT_FALSE(f.compute({img.data(), w, h, w, 1}, 110));
     EXPECT_FALSE(f.input.valid);
+}
+
+// Each cell's code in the input is its value's cos² code without the far tail: the channels at or
+// below kCodeFloor are missing, those up to twice it tapered, the rest exactly the code's.
+TEST(RoadFeatures, ACellsCodeLosesItsFarTailOnly) {
+    const int w = 160, h = 120;
+    const auto img = noise_image(w, h, 4);
+    using F = solar::features::RoadFeatures<32, 16, 7>;
+    F f;
+    ASSERT_TRUE(f.compute({img.data(), w, h, w, 1}, 40));
+    const solar::channels::Encoder<solar::channels::Cos2Basis,
+                                   solar::channels::LinearLayout<float, 7>>
+        enc({0.f, 255.f});
+    std::array<std::array<float, 7>, F::kCells> got{};
+    for (int e = 0; e < f.input.count; ++e) {
+        const int j = f.input.index[static_cast<std::size_t>(e)];
+        got[static_cast<std::size_t>(j / 7)][static_cast<std::size_t>(j % 7)] =
+            f.input.value[static_cast<std::size_t>(e)];
+    }
+    int without_tail = 0, tapered = 0;
+    for (int i = 0; i < F::kCells; ++i) {
+        const auto code = enc.encode(f.grid[static_cast<std::size_t>(i)]);
+        int kept = 0;
+        for (int k = 0; k < code.kActive; ++k) {
+            const float v = code.weight[static_cast<std::size_t>(k)];
+            const float g =
+                got[static_cast<std::size_t>(i)][static_cast<std::size_t>(code.index(k))];
+            if (v >= 2 * F::kCodeFloor) {
+                EXPECT_FLOAT_EQ(g, v) << i;
+            } else if (v <= F::kCodeFloor) {
+                EXPECT_EQ(g, 0.f) << i;
+            } else {
+                EXPECT_NEAR(g, 2 * (v - F::kCodeFloor), 1e-6) << i;
+                ++tapered;
+            }
+            kept += g > 0 ? 1 : 0;
+        }
+        EXPECT_GE(kept, 2) << i;
+        without_tail += kept == 2 ? 1 : 0;
+    }
+    EXPECT_GT(without_tail, 0);  // the noise puts some cells near the middle between channels
+    EXPECT_GT(tapered, 0);
 }
 
 TEST(RoadFeatures, GainNormalisationMakesBrightnessIrrelevant) {
@@ -398,5 +440,7 @@ TEST(RoadFeatures, LocalContrastResolvesARoadAFewLevelsAboveItsVerge) {
         cosine(cell_code(a, F::kContrastPlane, road), cell_code(a, F::kContrastPlane, verge));
     EXPECT_GT(luma_cos, 0.97f);
     EXPECT_LT(contrast_cos, 0.8f);
-    EXPECT_EQ(a.input.count, 2 * 32 * 16 * 3);
+    // Every cell in both planes: two or three channels each (a code's far tail left out).
+    EXPECT_GE(a.input.count, 2 * 32 * 16 * 2);
+    EXPECT_LE(a.input.count, 2 * 32 * 16 * 3);
 }

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <random>
 #include <solar/learn/learn.hpp>
@@ -33,6 +34,68 @@ DenseQHebb::Sparse as_pairs(const auto& s) {
         out.emplace_back(s.index[static_cast<std::size_t>(i)],
                          s.value[static_cast<std::size_t>(i)]);
     return out;
+}
+
+// A floor leaves out a code's far tail (the road features' kCodeFloor): values at or below it are
+// gone, those up to twice it taper to 0, the rest stay; the entries still follow the coded value
+// continuously (a hard cut would jump by the floor where the float and fixed-point features
+// disagree on which side of it a value lies).
+TEST(SparseInput, AFloorLeavesOutACodesFarTailAndStaysContinuous) {
+    constexpr double kFloor = 0.05;
+    using One = SparseInput<double, kPixCh, 3>;
+    const auto dense = [](const One& in) {
+        std::array<double, kPixCh> d{};
+        for (int e = 0; e < in.count; ++e)
+            d[static_cast<std::size_t>(in.index[static_cast<std::size_t>(e)])] =
+                in.value[static_cast<std::size_t>(e)];
+        return d;
+    };
+    int dropped = 0, tapered = 0;
+    double step = 0, step_without = 0;  // the largest change between neighbouring values
+    std::array<double, kPixCh> last{}, last_without{};
+    constexpr int kSteps = 20000;
+    for (int i = 0; i <= kSteps; ++i) {
+        const double x = i / static_cast<double>(kSteps);
+        const auto code = kPixEnc.encode(x);
+        One with, without;
+        with.add(code, 0, kFloor);
+        without.add(code, 0);
+        ASSERT_TRUE(with.valid);
+        const auto d = dense(with), plain = dense(without);
+        for (int k = 0; k < code.kActive; ++k) {
+            const double w = code.weight[static_cast<std::size_t>(k)];
+            const double got = d[static_cast<std::size_t>(code.index(k))];
+            if (w >= 2 * kFloor) {
+                EXPECT_EQ(got, w) << x;
+            } else if (w <= kFloor) {
+                EXPECT_EQ(got, 0.0) << x;
+                dropped += w > 0 ? 1 : 0;
+            } else {
+                EXPECT_NEAR(got, 2 * (w - kFloor), 1e-12) << x;
+                ++tapered;
+            }
+        }
+        if (i > 0)
+            for (std::size_t c = 0; c < d.size(); ++c) {
+                step = std::max(step, std::abs(d[c] - last[c]));
+                step_without = std::max(step_without, std::abs(plain[c] - last_without[c]));
+            }
+        last = d, last_without = plain;
+    }
+    EXPECT_GT(dropped, 0);
+    EXPECT_GT(tapered, 0);
+    // At most the taper's slope (2) times the code's own; a cut would jump by the floor.
+    EXPECT_LE(step, 2 * step_without + 1e-12);
+    EXPECT_LT(step, kFloor / 4);
+    // Without a floor nothing changes; a NaN value is refused either way.
+    One plain;
+    plain.add(kPixEnc.encode(0.37), 0);
+    EXPECT_EQ(plain.count, 3);
+    auto nan_code = kPixEnc.encode(0.37);
+    nan_code.weight[0] = std::numeric_limits<double>::quiet_NaN();
+    One refused;
+    refused.add(nan_code, 0, kFloor);
+    EXPECT_FALSE(refused.valid);
 }
 
 class EquivalenceTest : public ::testing::TestWithParam<double> {};

@@ -369,6 +369,10 @@ struct Chroma {
 //   (no information).
 // - With WithTexture a plane of texture energy follows (area_texture, over 0..kTextureHi): a
 //   road that differs from its verge by its grain alone (gravel in grass of the same grey).
+// - In every plane a cell's code leaves out the channels below kCodeFloor: the far tail of a
+//   cos² code (the third channel, 0..1/4, where the value lies nearly half a channel from the
+//   other two) says next to nothing about the cell, yet would vote with the full weight of what
+//   that input channel learnt from cells at its centre.
 // - With WithContrast a plane of local contrast follows: each cell's luma minus the mean of
 //   its grid row (one distance band), over -kContrastRange..kContrastRange grey levels: a road
 //   a few levels brighter or darker than its verge, which the 0..255 code resolves only to a
@@ -380,6 +384,11 @@ struct RoadFeatures {
     static constexpr float kChromaLo = -0.4f, kChromaHi = 0.6f;
     static constexpr float kTextureHi = 0.8f;
     static constexpr float kContrastRange = 32.f;
+    // Measured with `solar bench peers` (README): on the held-out track the concrete's red-blue
+    // code reached channel 4 with values of 0.01, where that channel had learnt from the dirt
+    // beside it; 60 such tails outvoted the road's edges and held the steering straight through
+    // the bends (unimodal RMSE 0.110; 0.065 with the tails below 0.05 left out).
+    static constexpr float kCodeFloor = 0.05f;
     static_assert(W % 2 == 0 && H % 2 == 0, "the thumbnail halves the grid");
     using Scalar = S;
     static constexpr int kCells = W * H;
@@ -414,6 +423,7 @@ struct RoadFeatures {
         using Code = channels::Encoder<channels::Cos2Basis, channels::LinearLayout<S, Pix>>;
         static constexpr Code kPixel{{lit<S>(0.f), lit<S>(255.f)}};
         static constexpr Code kChromaCode{{lit<S>(kChromaLo), lit<S>(kChromaHi)}};
+        static constexpr S kFloor = lit<S>(kCodeFloor);
         input.clear();
         if (!downsample(img, top_row)) {
             input.valid = false;
@@ -432,12 +442,12 @@ struct RoadFeatures {
             for (S& v : grid) v = std::min(lit<S>(255.f), v * gain);
         }
         for (int i = 0; i < kCells; ++i)
-            input.add(kPixel.encode(grid[static_cast<std::size_t>(i)]), i * Pix);
+            input.add(kPixel.encode(grid[static_cast<std::size_t>(i)]), i * Pix, kFloor);
         if constexpr (WithChroma) {
             for (int i = 0; i < kCells; ++i) {
                 const auto c = static_cast<std::size_t>(i);
-                input.add(kChromaCode.encode(excess_green[c]), (kCells + i) * Pix);
-                input.add(kChromaCode.encode(red_blue[c]), (2 * kCells + i) * Pix);
+                input.add(kChromaCode.encode(excess_green[c]), (kCells + i) * Pix, kFloor);
+                input.add(kChromaCode.encode(red_blue[c]), (2 * kCells + i) * Pix, kFloor);
             }
         }
         if constexpr (WithTexture) {
@@ -445,7 +455,7 @@ struct RoadFeatures {
             for (int i = 0; i < kCells; ++i)
                 input.add(kTextureCode.encode(
                               std::min(texture[static_cast<std::size_t>(i)], lit<S>(kTextureHi))),
-                          (kTexturePlane * kCells + i) * Pix);
+                          (kTexturePlane * kCells + i) * Pix, kFloor);
         }
         if constexpr (WithContrast) {
             static constexpr Code kContrastCode{{-lit<S>(kContrastRange), lit<S>(kContrastRange)}};
@@ -458,7 +468,7 @@ struct RoadFeatures {
                     contrast[i] = std::clamp(grid[i] - row_mean, -lit<S>(kContrastRange),
                                              lit<S>(kContrastRange));
                     input.add(kContrastCode.encode(contrast[i]),
-                              (kContrastPlane * kCells + static_cast<int>(i)) * Pix);
+                              (kContrastPlane * kCells + static_cast<int>(i)) * Pix, kFloor);
                 }
             }
         }

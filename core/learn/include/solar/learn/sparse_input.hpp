@@ -37,16 +37,25 @@ struct SparseInput {
         value[static_cast<std::size_t>(count)] = v;
         ++count;
     }
-    // Appends a 1-D or joint channel code whose channels start at `offset` in the vector.
+    // Appends a 1-D or joint channel code whose channels start at `offset` in the vector. With a
+    // `floor`, a code's far tail is left out: values at or below it are dropped, and those below
+    // twice it taper linearly to 0 there (2 (w - floor)), so the entries still change
+    // continuously with the coded value; values from twice the floor up are kept as they are.
     template <class Code>
-    void add(const Code& code, int offset) noexcept {
+    void add(const Code& code, int offset, S floor = S{0}) noexcept {
         if (code.status == channels::Input::kNotFinite ||
             code.status == channels::Input::kBadLayout) {
             valid = false;
             return;
         }
-        for (int k = 0; k < Code::kActive; ++k)
-            push(offset + code.index(k), code.weight[static_cast<std::size_t>(k)]);
+        for (int k = 0; k < Code::kActive; ++k) {
+            const S w = code.weight[static_cast<std::size_t>(k)];
+            if (w < floor + floor) {  // NaN is pushed as it is (and refused there)
+                if (w > floor) push(offset + code.index(k), (w - floor) + (w - floor));
+                continue;
+            }
+            push(offset + code.index(k), w);
+        }
     }
 };
 
