@@ -357,7 +357,7 @@ struct Chroma {
 };
 
 // The learner's view of one frame: every cell of a W x H grid coded in Pix channels (sparse,
-// 3 active per cell and plane), and a (W/2) x (H/2) thumbnail per thumbnail plane in 0..1 plus
+// 2 or 3 active per cell and plane), and a (W/2) x (H/2) thumbnail per thumbnail plane in 0..1 plus
 // a bias term for the local regressions. All in scalar S: float, or a fixed-point format
 // (q16_16: core/numeric/README.md). In fixed point every per-pixel and per-cell step is
 // integer; only the cells' spans (area_spans: W + H of them a frame) are worked out in double.
