@@ -25,9 +25,13 @@ inline constexpr bool kFixedLearner = num::is_fixed_v<LearnerScalar>;
 // RGB camera; shadows do not change them). The local regressions read the 16 x 8 excess-green
 // thumbnail (ALGORITHMS.md 5; measured in solar-drive runs, see the README).
 inline constexpr int kGridW = 32, kGridH = 16, kPixelChannels = 7;
+// A cell's code leaves out its channels at or below this and tapers those up to twice it
+// (RoadFeatures::kCodeFloor; 0 keeps every channel, the features before 2026-12-25). Measured
+// with `solar bench peers` and `solar-drive --suite` against 0 (README, "Against the peers").
+inline constexpr float kCodeFloor = 0.05f;
 template <num::Real S>
 using FeaturesOf =
-    features::RoadFeatures<kGridW, kGridH, kPixelChannels, true, true, false, false, S>;
+    features::RoadFeatures<kGridW, kGridH, kPixelChannels, true, true, false, false, S, kCodeFloor>;
 using Features = FeaturesOf<LearnerScalar>;
 inline constexpr int kInputs = Features::kInputs;
 inline constexpr int kRowsBelowHorizon = 2;  // the region starts this far below the horizon

@@ -257,11 +257,9 @@ TEST(SuiteTracks, RoadsOffTheShippedTracksAreFollowedOnTheirOwn) {
             EXPECT_LE(r.mean_abs_offset_m, 0.15 * r.road_width_m) << what;
             EXPECT_EQ(r.offroad_s, 0.0) << what;
             // The flag is up at most 10 % of the time the car drove itself on a road it knows
-            // (measured 0-3.2 %); under lighting_photo's light changes it is 0-11.5 %, so not held
-            // there.
-            if (track != "suite/lighting_photo") {
-                EXPECT_LE(r.supervision_flag_pct, 10.0) << what;
-            }
+            // (measured 0-8.5 %, lighting_photo's light changes included; before the features
+            // left a code's far tail out, lighting_photo's seed 1 had it up 10.8 %).
+            EXPECT_LE(r.supervision_flag_pct, 10.0) << what;
         }
     }
 }

@@ -149,46 +149,65 @@ TEST(RoadFeatures, TwoOrThreeActiveChannelsPerCellAndThumbnailIsTheHalfGrid) {
     EXPECT_FALSE(f.input.valid);
 }
 
-// Each cell's code in the input is its value's cos² code without the far tail: the channels at or
-// below kCodeFloor are missing, those up to twice it tapered, the rest exactly the code's.
-TEST(RoadFeatures, ACellsCodeLosesItsFarTailOnly) {
-    const int w = 160, h = 120;
-    const auto img = noise_image(w, h, 4);
-    using F = solar::features::RoadFeatures<32, 16, 7>;
-    F f;
-    ASSERT_TRUE(f.compute({img.data(), w, h, w, 1}, 40));
-    const solar::channels::Encoder<solar::channels::Cos2Basis,
-                                   solar::channels::LinearLayout<float, 7>>
-        enc({0.f, 255.f});
-    std::array<std::array<float, 7>, F::kCells> got{};
-    for (int e = 0; e < f.input.count; ++e) {
-        const int j = f.input.index[static_cast<std::size_t>(e)];
-        got[static_cast<std::size_t>(j / 7)][static_cast<std::size_t>(j % 7)] =
-            f.input.value[static_cast<std::size_t>(e)];
-    }
-    int without_tail = 0, tapered = 0;
-    for (int i = 0; i < F::kCells; ++i) {
-        const auto code = enc.encode(f.grid[static_cast<std::size_t>(i)]);
-        int kept = 0;
-        for (int k = 0; k < code.kActive; ++k) {
-            const float v = code.weight[static_cast<std::size_t>(k)];
-            const float g =
-                got[static_cast<std::size_t>(i)][static_cast<std::size_t>(code.index(k))];
-            if (v >= 2 * F::kCodeFloor) {
-                EXPECT_FLOAT_EQ(g, v) << i;
-            } else if (v <= F::kCodeFloor) {
-                EXPECT_EQ(g, 0.f) << i;
-            } else {
-                EXPECT_NEAR(g, 2 * (v - F::kCodeFloor), 1e-6) << i;
-                ++tapered;
-            }
-            kept += g > 0 ? 1 : 0;
+// Each cell's code in the input is its value's cos² code without the far tail, in every plane
+// (luma, both chromaticities, texture, contrast): the channels at or below kCodeFloor are missing,
+// those up to twice it tapered, the rest exactly the code's, and every cell keeps at least two.
+TEST(RoadFeatures, ACellsCodeLosesItsFarTailOnlyInEveryPlane) {
+    const int w = 160, h = 120, top = 40;
+    // Colour ramps across and down the view, with noise that grows to the right (texture), so
+    // the cells' values sweep every plane's channels.
+    std::mt19937 rng(4);
+    std::vector<std::uint8_t> img(static_cast<std::size_t>(w * h * 3));
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            std::uniform_int_distribution<int> noise(-x / 4, x / 4);
+            const int base[3] = {40 + x, 60 + 2 * (y - top), 200 - x};
+            for (int c = 0; c < 3; ++c)
+                img[static_cast<std::size_t>((y * w + x) * 3 + c)] =
+                    static_cast<std::uint8_t>(std::clamp(base[c] + noise(rng), 0, 255));
         }
-        EXPECT_GE(kept, 2) << i;
-        without_tail += kept == 2 ? 1 : 0;
-    }
-    EXPECT_GT(without_tail, 0);  // the noise puts some cells near the middle between channels
-    EXPECT_GT(tapered, 0);
+    using F = solar::features::RoadFeatures<32, 16, 7, true, true, true, true>;
+    static_assert(F::kPlanes == 5 && F::kCodeFloor == 0.05f);
+    F f;
+    ASSERT_TRUE(f.compute({img.data(), w, h, w * 3, 3}, top));
+    ASSERT_TRUE(f.input.valid);
+    std::vector<float> got(static_cast<std::size_t>(F::kInputs), 0.f);
+    for (int e = 0; e < f.input.count; ++e)
+        got[static_cast<std::size_t>(f.input.index[static_cast<std::size_t>(e)])] =
+            f.input.value[static_cast<std::size_t>(e)];
+    using Enc = solar::channels::Encoder<solar::channels::Cos2Basis,
+                                         solar::channels::LinearLayout<float, 7>>;
+    const auto plane = [&](int p, const F::Cells& values, const Enc& enc, float hi) {
+        int dropped = 0, tapered = 0;
+        for (int i = 0; i < F::kCells; ++i) {
+            const auto code = enc.encode(std::min(values[static_cast<std::size_t>(i)], hi));
+            const std::size_t first = static_cast<std::size_t>((p * F::kCells + i) * 7);
+            int kept = 0;
+            for (int k = 0; k < code.kActive; ++k) {
+                const float v = code.weight[static_cast<std::size_t>(k)];
+                const float g = got[first + static_cast<std::size_t>(code.index(k))];
+                if (v >= 2 * F::kCodeFloor) {
+                    EXPECT_NEAR(g, v, 1e-6f) << p << " " << i;
+                } else if (v <= F::kCodeFloor) {
+                    EXPECT_EQ(g, 0.f) << p << " " << i;
+                    dropped += v > 0 ? 1 : 0;
+                } else {
+                    EXPECT_NEAR(g, 2 * (v - F::kCodeFloor), 1e-6f) << p << " " << i;
+                    ++tapered;
+                }
+                kept += g > 0 ? 1 : 0;
+            }
+            EXPECT_GE(kept, 2) << p << " " << i;
+        }
+        EXPECT_GT(dropped, 0) << "plane " << p << ": no tail to leave out in this picture";
+        EXPECT_GT(tapered, 0) << "plane " << p;
+    };
+    constexpr float kNone = 1e9f;
+    plane(0, f.grid, Enc({0.f, 255.f}), kNone);
+    plane(1, f.excess_green, Enc({F::kChromaLo, F::kChromaHi}), kNone);
+    plane(2, f.red_blue, Enc({F::kChromaLo, F::kChromaHi}), kNone);
+    plane(F::kTexturePlane, f.texture, Enc({0.f, F::kTextureHi}), F::kTextureHi);
+    plane(F::kContrastPlane, f.contrast, Enc({-F::kContrastRange, F::kContrastRange}), kNone);
 }
 
 TEST(RoadFeatures, GainNormalisationMakesBrightnessIrrelevant) {
@@ -440,7 +459,7 @@ TEST(RoadFeatures, LocalContrastResolvesARoadAFewLevelsAboveItsVerge) {
         cosine(cell_code(a, F::kContrastPlane, road), cell_code(a, F::kContrastPlane, verge));
     EXPECT_GT(luma_cos, 0.97f);
     EXPECT_LT(contrast_cos, 0.8f);
-    // Every cell in both planes: two or three channels each (a code's far tail left out).
+    // Both planes' codes of every cell: two or three channels each (a code's far tail left out).
     EXPECT_GE(a.input.count, 2 * 32 * 16 * 2);
     EXPECT_LE(a.input.count, 2 * 32 * 16 * 3);
 }

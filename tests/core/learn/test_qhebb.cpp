@@ -66,7 +66,7 @@ TEST(SparseInput, AFloorLeavesOutACodesFarTailAndStaysContinuous) {
             const double w = code.weight[static_cast<std::size_t>(k)];
             const double got = d[static_cast<std::size_t>(code.index(k))];
             if (w >= 2 * kFloor) {
-                EXPECT_EQ(got, w) << x;
+                EXPECT_DOUBLE_EQ(got, w) << x;
             } else if (w <= kFloor) {
                 EXPECT_EQ(got, 0.0) << x;
                 dropped += w > 0 ? 1 : 0;
@@ -87,15 +87,25 @@ TEST(SparseInput, AFloorLeavesOutACodesFarTailAndStaysContinuous) {
     // At most the taper's slope (2) times the code's own; a cut would jump by the floor.
     EXPECT_LE(step, 2 * step_without + 1e-12);
     EXPECT_LT(step, kFloor / 4);
-    // Without a floor nothing changes; a NaN value is refused either way.
+    // Without a floor every value is kept as it is; a bad value (NaN, infinite, negative, even a
+    // tiny negative one inside the tail) is refused with or without one.
     One plain;
-    plain.add(kPixEnc.encode(0.37), 0);
-    EXPECT_EQ(plain.count, 3);
-    auto nan_code = kPixEnc.encode(0.37);
-    nan_code.weight[0] = std::numeric_limits<double>::quiet_NaN();
-    One refused;
-    refused.add(nan_code, 0, kFloor);
-    EXPECT_FALSE(refused.valid);
+    const auto code = kPixEnc.encode(0.37);
+    plain.add(code, 0);
+    ASSERT_EQ(plain.count, 3);
+    for (int k = 0; k < 3; ++k)
+        EXPECT_EQ(plain.value[static_cast<std::size_t>(k)],
+                  code.weight[static_cast<std::size_t>(k)]);
+    for (const double bad :
+         {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity(),
+          -std::numeric_limits<double>::infinity(), -0.01, -1e-9})
+        for (const double floor : {0.0, kFloor}) {
+            auto c = code;
+            c.weight[1] = bad;
+            One refused;
+            refused.add(c, 0, floor);
+            EXPECT_FALSE(refused.valid) << bad << " with the floor at " << floor;
+        }
 }
 
 class EquivalenceTest : public ::testing::TestWithParam<double> {};

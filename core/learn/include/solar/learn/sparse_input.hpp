@@ -38,11 +38,12 @@ struct SparseInput {
         ++count;
     }
     // Appends a 1-D or joint channel code whose channels start at `offset` in the vector. With a
-    // `floor`, a code's far tail is left out: values at or below it are dropped, and those below
-    // twice it taper linearly to 0 there (2 (w - floor)), so the entries still change
+    // `tail_floor` (>= 0), a code's far tail is left out: values at or below it are dropped, those
+    // below twice it taper linearly to 0 there (2 (w - floor)), so the entries still change
     // continuously with the coded value; values from twice the floor up are kept as they are.
+    // Bad values (NaN, infinite, negative) still reach push and make the vector invalid.
     template <class Code>
-    void add(const Code& code, int offset, S floor = S{0}) noexcept {
+    void add(const Code& code, int offset, S tail_floor = S{0}) noexcept {
         if (code.status == channels::Input::kNotFinite ||
             code.status == channels::Input::kBadLayout) {
             valid = false;
@@ -50,11 +51,13 @@ struct SparseInput {
         }
         for (int k = 0; k < Code::kActive; ++k) {
             const S w = code.weight[static_cast<std::size_t>(k)];
-            if (w < floor + floor) {  // NaN is pushed as it is (and refused there)
-                if (w > floor) push(offset + code.index(k), (w - floor) + (w - floor));
-                continue;
-            }
-            push(offset + code.index(k), w);
+            const int i = offset + code.index(k);
+            if (w >= tail_floor + tail_floor)  // the code's body (and +inf, refused by push)
+                push(i, w);
+            else if (w > tail_floor)
+                push(i, (w - tail_floor) + (w - tail_floor));
+            else if (!(w >= S{0}))  // NaN, -inf, negative: refused
+                push(i, w);
         }
     }
 };
