@@ -26,12 +26,13 @@ inline constexpr bool kFixedLearner = num::is_fixed_v<LearnerScalar>;
 // thumbnail (ALGORITHMS.md 5; measured in solar-drive runs, see the README).
 inline constexpr int kGridW = 32, kGridH = 16, kPixelChannels = 7;
 // A cell's code leaves out its channels at or below this and tapers those up to twice it
-// (RoadFeatures::kCodeFloor; 0 keeps every channel, the features before 2026-12-25). Measured
-// with `solar bench peers` and `solar-drive --suite` against 0 (README, "Against the peers").
-inline constexpr float kCodeFloor = 0.05f;
+// (RoadFeatures::kCodeFloor, in thousandths; 0 keeps every channel, the features before
+// 2026-12-25). Measured with `solar bench peers` and `solar-drive --suite` against 0 (README,
+// "Against the peers").
+inline constexpr int kCodeFloorThousandths = 50;  // 0.05
 template <num::Real S>
-using FeaturesOf =
-    features::RoadFeatures<kGridW, kGridH, kPixelChannels, true, true, false, false, S, kCodeFloor>;
+using FeaturesOf = features::RoadFeatures<kGridW, kGridH, kPixelChannels, true, true, false, false,
+                                          S, kCodeFloorThousandths>;
 using Features = FeaturesOf<LearnerScalar>;
 inline constexpr int kInputs = Features::kInputs;
 inline constexpr int kRowsBelowHorizon = 2;  // the region starts this far below the horizon

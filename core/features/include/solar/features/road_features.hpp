@@ -369,18 +369,19 @@ struct Chroma {
 //   (no information).
 // - With WithTexture a plane of texture energy follows (area_texture, over 0..kTextureHi): a
 //   road that differs from its verge by its grain alone (gravel in grass of the same grey).
-// - In every plane a cell's code leaves out the channels at or below kCodeFloor (CodeFloor,
-//   default 0.05) and tapers those up to twice it: the far tail of a cos² code (the third
-//   channel, 0..1/4, where the value lies nearly half a channel from the other two) says next to
-//   nothing about the cell, yet would vote with the full weight of what that input channel
-//   learnt from cells at its centre. The two nearest channels (each >= 1/4) always stay.
+// - In every plane a cell's code leaves out the channels at or below kCodeFloor
+//   (CodeFloorThousandths / 1000, default 0.05) and tapers those up to twice it: the far tail of a
+//   cos² code (the third channel, 0..1/4, where the value lies nearly half a channel from the other
+//   two) says next to nothing about the cell, yet would vote with the full weight of what that
+//   input channel learnt from cells at its centre. The two nearest channels (each >= 1/4) always
+//   stay.
 // - With WithContrast a plane of local contrast follows: each cell's luma minus the mean of
 //   its grid row (one distance band), over -kContrastRange..kContrastRange grey levels: a road
 //   a few levels brighter or darker than its verge, which the 0..255 code resolves only to a
 //   fraction of a channel.
 template <int W, int H, int Pix, bool NormaliseGain = false, bool WithChroma = false,
           bool WithTexture = false, bool WithContrast = false, num::Real S = float,
-          float CodeFloor = 0.05f>
+          int CodeFloorThousandths = 50>
 struct RoadFeatures {
     static constexpr float kGainMean = 110.f;
     static constexpr float kChromaLo = -0.4f, kChromaHi = 0.6f;
@@ -391,8 +392,10 @@ struct RoadFeatures {
     // code reached channel 4 with values of 0.01, where that channel had learnt from the dirt
     // beside it; 60 such tails outvoted the road's edges and held the steering straight through
     // the bends (unimodal RMSE 0.110 there; 0.066 with this floor of 0.05).
-    static constexpr float kCodeFloor = CodeFloor;
-    static_assert(CodeFloor >= 0.f && CodeFloor < 0.125f, "the two nearest channels (>= 1/4) stay");
+    // (In thousandths: clang 14 takes no float template argument.)
+    static constexpr float kCodeFloor = static_cast<float>(CodeFloorThousandths) / 1000.f;
+    static_assert(CodeFloorThousandths >= 0 && CodeFloorThousandths < 125,
+                  "the two nearest channels (>= 1/4) stay");
     static_assert(W % 2 == 0 && H % 2 == 0, "the thumbnail halves the grid");
     using Scalar = S;
     static constexpr int kCells = W * H;
