@@ -79,6 +79,8 @@ void check_report(const fs::path& out) {
         const double rmse = m["unimodal_rmse"], valid = m["multimodal_valid"];
         EXPECT_TRUE(std::isfinite(rmse) && rmse > 0 && rmse < 1) << name;
         EXPECT_TRUE(valid >= 0 && valid <= 1) << name;
+        const auto& vi = m["multimodal_valid_interval"];
+        EXPECT_TRUE(0 <= vi[0] && vi[0] <= valid && valid <= vi[1] && vi[1] <= 1) << name;
         EXPECT_GT(m["train_s"].get<double>(), 0) << name;
         EXPECT_GT(m["predict_us"].get<double>(), 0) << name;
         EXPECT_GT(m["model_bytes"].get<double>(), 0) << name;
@@ -108,6 +110,15 @@ void check_report(const fs::path& out) {
                           "qhebb_multimodal_valid", "best_peer_multimodal_valid",
                           "qhebb_unimodal_rmse", "best_peer_unimodal_rmse"})
         EXPECT_GT(j[k].get<double>(), 0) << k;
+    // qHebb's lead over the best peer, and its interval over the test's passes.
+    EXPECT_GT(j["dataset"]["test_multimodal_passes"].get<std::size_t>(), 1u);
+    const double lead = j["qhebb_lead_multimodal_valid"];
+    EXPECT_NEAR(
+        lead,
+        j["qhebb_multimodal_valid"].get<double>() - j["best_peer_multimodal_valid"].get<double>(),
+        1e-12);
+    const auto& li = j["qhebb_lead_multimodal_valid_interval"];
+    EXPECT_TRUE(-1 <= li[0] && li[0] <= lead && lead <= li[1] && li[1] <= 1) << li.dump();
     // The cost curve: every method at both sizes, measured.
     std::map<std::string, std::vector<double>> cost;
     for (const auto& p : j["cost_curve"]) {
@@ -160,6 +171,49 @@ TEST(PeersScore, TheAverageOfTwoBranchesIsNotValid) {
     EXPECT_NEAR(s.unimodal_rmse, std::sqrt((0.01 + 0.04) / 2), 1e-6);
     EXPECT_FALSE(solar::cli::valid(frames[1], 0.f));  // the average of the two sides
     EXPECT_TRUE(solar::cli::valid(frames[1], 0.41f));
+}
+
+// The multimodal frames' uncertainty comes from their passes: a pass is a run of multimodal
+// frames in one log, and the bootstrap draws whole passes, so forty frames in four passes are
+// as uncertain as four samples, not forty.
+TEST(PeersScore, TheSharesIntervalIsBootstrappedOverPassesNotFrames) {
+    using solar::cli::ScoredFrame;
+    const ScoredFrame fork{0.4f, 1, 2, {0.4f, -0.4f, 0.f}, 0}, road{0.f, 0, 0, {}, 0};
+    std::vector<ScoredFrame> frames;
+    std::vector<float> p;
+    // Four passes of ten frames, taken on the right side in the first two only. The third
+    // follows the second directly but in another log.
+    for (int pass = 0; pass < 4; ++pass) {
+        if (pass != 2) frames.push_back(road), p.push_back(0.f);
+        for (int i = 0; i < 10; ++i) {
+            ScoredFrame f = fork;
+            f.log = pass >= 2 ? 1 : 0;
+            frames.push_back(f);
+            p.push_back(pass < 2 ? 0.4f : 0.f);
+        }
+    }
+    const auto by_pass = solar::cli::passes(frames);
+    ASSERT_EQ(by_pass.size(), 4u);
+    for (const auto& b : by_pass) EXPECT_EQ(b.size(), 10u);
+    EXPECT_EQ(by_pass[2].front(), 22u);  // the first frame of the other log
+    const auto valid_at = [&](std::size_t k) {
+        return solar::cli::valid(frames[k], p[k]) ? 1. : 0.;
+    };
+    EXPECT_DOUBLE_EQ(solar::cli::score(frames, p).multimodal_valid, 0.5);
+    // Four passes drawn: a mean of 0.25 or less has probability 5/16, 0.75 or more 5/16, so
+    // the middle half of the draws spans 0.25-0.75 (frames drawn singly would give 0.45-0.55).
+    const auto half = solar::cli::bootstrap_over_passes(by_pass, valid_at, 2000, 1, 0.5);
+    EXPECT_DOUBLE_EQ(half.lo, 0.25);
+    EXPECT_DOUBLE_EQ(half.hi, 0.75);
+    // A method right on every frame is sure; the same predictions compared lead by nothing.
+    const auto all = solar::cli::bootstrap_over_passes(by_pass, [](std::size_t) { return 1.; });
+    EXPECT_DOUBLE_EQ(all.lo, 1.0);
+    EXPECT_DOUBLE_EQ(all.hi, 1.0);
+    const auto same = solar::cli::bootstrap_over_passes(
+        by_pass, [&](std::size_t k) { return valid_at(k) - valid_at(k); });
+    EXPECT_DOUBLE_EQ(same.lo, 0.0);
+    EXPECT_DOUBLE_EQ(same.hi, 0.0);
+    EXPECT_DOUBLE_EQ(solar::cli::bootstrap_over_passes({}, valid_at).hi, 0.0);  // no passes
 }
 
 TEST(Peers, BadArgumentsAreRefusedWithAReason) {

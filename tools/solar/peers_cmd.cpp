@@ -59,6 +59,7 @@ struct Sample {
     int kind = 0;                   // 0 unimodal, 1 fork ahead, 2 obstacle ahead
     int count = 0;
     std::array<float, 3> valid{};
+    int log = 0;  // the dataset's log it comes from (its index in the manifest)
 };
 
 struct Data {
@@ -89,7 +90,9 @@ bool load(const std::string& dir, const nlohmann::json& manifest, Data& d, bool 
     std::vector<float> rows;
     rows.reserve(total * kDense);
     Progress bar("reading the dataset", total, progress);
+    int log = -1;
     for (const auto& l : manifest["logs"]) {
+        ++log;
         const std::string stem =
             (std::filesystem::path(dir) / l["log"].get<std::string>()).string();
         const bool train = l["role"] == "train";
@@ -111,7 +114,7 @@ bool load(const std::string& dir, const nlohmann::json& manifest, Data& d, bool 
             }
             for (const auto* g : {&g_features.grid, &g_features.excess_green, &g_features.red_blue})
                 rows.insert(rows.end(), g->begin(), g->end());
-            d.samples.push_back({scenario, train, s.stick_steer, s.stick_throttle, 0, 0, {}});
+            d.samples.push_back({scenario, train, s.stick_steer, s.stick_throttle, 0, 0, {}, log});
             last_kept = true;
             bar.tick(d.samples.size());
         };
@@ -166,21 +169,25 @@ struct Method {
     double frame_us = 0;          // online: per training frame, features, prediction, update
     std::size_t model_bytes = 0;  // the largest of its per-scenario models
     nlohmann::json params = nlohmann::json::object();
-    std::vector<float> pred;                               // per sample (test samples only)
-    Score score;                                           // every scenario's test frames pooled
+    std::vector<float> pred;  // per sample (test samples only)
+    Score score;              // every scenario's test frames pooled
+    Interval valid_interval;  // of score.multimodal_valid, bootstrapped over the passes
     std::vector<std::pair<std::string, Score>> scenarios;  // each scenario's test frames alone
 };
 
-// The method's scores on the given test frames.
-Score score_of(const Data& d, const Method& m, const std::vector<std::size_t>& test) {
+std::vector<ScoredFrame> scored_frames(const Data& d, const std::vector<std::size_t>& test) {
     std::vector<ScoredFrame> frames;
-    std::vector<float> preds;
     for (const std::size_t i : test) {
         const Sample& s = d.samples[i];
-        frames.push_back({s.steer, s.kind, s.count, s.valid});
-        preds.push_back(m.pred[i]);
+        frames.push_back({s.steer, s.kind, s.count, s.valid, s.log});
     }
-    return cli::score(frames, preds);
+    return frames;
+}
+// The method's scores on the given test frames.
+Score score_of(const Data& d, const Method& m, const std::vector<std::size_t>& test) {
+    std::vector<float> preds;
+    for (const std::size_t i : test) preds.push_back(m.pred[i]);
+    return cli::score(scored_frames(d, test), preds);
 }
 void score(const Data& d, const std::vector<Split>& splits, Method& m) {
     m.score = score_of(d, m, d.test);
@@ -612,6 +619,7 @@ nlohmann::json method_json(const Method& m) {
             {"present", true},
             {"unimodal_rmse", m.score.unimodal_rmse},
             {"multimodal_valid", m.score.multimodal_valid},
+            {"multimodal_valid_interval", {m.valid_interval.lo, m.valid_interval.hi}},
             {"fork_valid", m.score.fork_valid},
             {"obstacle_valid", m.score.obstacle_valid},
             {"train_s", m.train_s},
@@ -669,12 +677,15 @@ std::string markdown(const nlohmann::json& j) {
        << fmt::format("Machine: {} ({} CPUs); every method single-threaded.\n\n",
                       j["machine"]["cpu"].get<std::string>(), j["machine"]["cpus"].get<unsigned>())
        << fmt::format(
-              "Dataset: {} training frames, {} test frames: {} multimodal (right values "
-              "more than 0.2 apart; {} marked in segments), {} unimodal. Per scenario each "
-              "method learns from its training log, then predicts its test log.\n\n",
+              "Dataset: {} training frames, {} test frames: {} multimodal in {} passes (right "
+              "values more than 0.2 apart; {} marked in segments), {} unimodal. Per scenario "
+              "each method learns from its training log, then predicts its test log. In "
+              "brackets: the 90 % interval of a multimodal share, bootstrapped over the "
+              "passes.\n\n",
               j["dataset"]["train_frames"].get<std::size_t>(),
               j["dataset"]["test_frames"].get<std::size_t>(),
               j["dataset"]["test_multimodal_frames"].get<std::size_t>(),
+              j["dataset"]["test_multimodal_passes"].get<std::size_t>(),
               j["dataset"]["test_segment_frames"].get<std::size_t>(),
               j["dataset"]["test_unimodal_frames"].get<std::size_t>())
        << "| method | kind | unimodal RMSE | multimodal valid | fork | obstacle | training | "
@@ -687,11 +698,13 @@ std::string markdown(const nlohmann::json& j) {
             continue;
         }
         md << fmt::format(
-            "| {} | {} | {:.3f} | {:.3f} | {:.3f} | {:.3f} | {:.2f} s | {} | {:.0f} | {} |\n",
+            "| {} | {} | {:.3f} | {:.3f} ({:.3f}–{:.3f}) | {:.3f} | {:.3f} | {:.2f} s | {} | "
+            "{:.0f} | {} |\n",
             m["name"].get<std::string>(), m["kind"].get<std::string>(),
             m["unimodal_rmse"].get<double>(), m["multimodal_valid"].get<double>(),
-            m["fork_valid"].get<double>(), m["obstacle_valid"].get<double>(),
-            m["train_s"].get<double>(),
+            m["multimodal_valid_interval"][0].get<double>(),
+            m["multimodal_valid_interval"][1].get<double>(), m["fork_valid"].get<double>(),
+            m["obstacle_valid"].get<double>(), m["train_s"].get<double>(),
             m["kind"] == "online" ? fmt::format("{:.0f}", m["frame_us"].get<double>())
                                   : std::string("–"),
             m["predict_us"].get<double>(), m["model_bytes"].get<std::size_t>());
@@ -736,8 +749,9 @@ std::string markdown(const nlohmann::json& j) {
     md << "\n| figure | value |\n|---|---|\n";
     for (const char* k :
          {"qhebb_frame_us", "cnn_frame_us", "cnn_over_qhebb_frame_cost", "qhebb_multimodal_valid",
-          "best_peer_multimodal_valid", "qhebb_unimodal_rmse", "best_peer_unimodal_rmse",
-          "qhebb_update_bandwidth_ratio"})
+          "best_peer_multimodal_valid", "qhebb_multimodal_valid_interval",
+          "qhebb_lead_multimodal_valid", "qhebb_lead_multimodal_valid_interval",
+          "qhebb_unimodal_rmse", "best_peer_unimodal_rmse", "qhebb_update_bandwidth_ratio"})
         md << fmt::format("| `{}` | {} |\n", k, j[k].dump());
     md << "\nTraining cost against samples (s; * not run: predicted over the budget along the "
           "log-log slope of the last two measured points, or linearly from one)"
@@ -841,6 +855,18 @@ int run_peers(const Options& o) {
         [&](const Split& sp, Method& m) { run_cnn_online(d, sp, o, m); });
     const std::vector<CostPoint> curve = cost_curve(d, o);
 
+    // How sure the multimodal shares are: the test's passes, each method's share and qHebb's
+    // lead over the best peer bootstrapped over them (the same draws for every method).
+    const std::vector<ScoredFrame> test_frames = scored_frames(d, d.test);
+    const auto test_passes = passes(test_frames);
+    const auto valid_at = [&](const Method& m, std::size_t k) {
+        return valid(test_frames[k], m.pred[d.test[k]]) ? 1.0 : 0.0;
+    };
+    for (Method& m : methods)
+        if (m.present)
+            m.valid_interval =
+                bootstrap_over_passes(test_passes, [&](std::size_t k) { return valid_at(m, k); });
+
     const Method& q = methods.front();
     const Method* best_valid = nullptr;
     const Method* best_rmse = nullptr;
@@ -852,6 +878,11 @@ int run_peers(const Options& o) {
         if (!best_rmse || m.score.unimodal_rmse < best_rmse->score.unimodal_rmse) best_rmse = &m;
         if (m.name == "cnn_online") cnn_online = &m;
     }
+    const Interval lead =
+        best_valid ? bootstrap_over_passes(
+                         test_passes,
+                         [&](std::size_t k) { return valid_at(q, k) - valid_at(*best_valid, k); })
+                   : Interval{};
     std::size_t segment = 0;
     for (const std::size_t i : d.test) segment += d.samples[i].kind != 0 ? 1U : 0U;
     nlohmann::json j = {
@@ -865,6 +896,7 @@ int run_peers(const Options& o) {
           {"test_frames", d.test.size()},
           {"test_segment_frames", segment},
           {"test_multimodal_frames", q.score.multimodal},
+          {"test_multimodal_passes", test_passes.size()},
           {"test_unimodal_frames", q.score.unimodal},
           {"features", kDense},
           {"logs", manifest["logs"]}}},
@@ -876,6 +908,10 @@ int run_peers(const Options& o) {
         {"qhebb_multimodal_valid", q.score.multimodal_valid},
         {"best_peer_multimodal_valid", best_valid ? best_valid->score.multimodal_valid : 0.0},
         {"best_peer_multimodal", best_valid ? best_valid->name : ""},
+        {"qhebb_multimodal_valid_interval", {q.valid_interval.lo, q.valid_interval.hi}},
+        {"qhebb_lead_multimodal_valid",
+         best_valid ? q.score.multimodal_valid - best_valid->score.multimodal_valid : 0.0},
+        {"qhebb_lead_multimodal_valid_interval", {lead.lo, lead.hi}},
         {"qhebb_unimodal_rmse", q.score.unimodal_rmse},
         {"best_peer_unimodal_rmse", best_rmse ? best_rmse->score.unimodal_rmse : 0.0},
         {"best_peer_unimodal", best_rmse ? best_rmse->name : ""},

@@ -3,13 +3,18 @@
 // person's stick. A frame is multimodal where its right values part by more than twice that,
 // so that their average is right for none; a marked frame whose values lie closer (the fork
 // still ahead of the pursuit point, an obstacle with room on one side only) is scored unimodal.
+// The multimodal frames come in passes (a fork approach, an obstacle pass: tens of frames that
+// succeed or fail together), so their share's uncertainty is bootstrapped over passes.
 #pragma once
 
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
+#include <random>
 #include <span>
+#include <vector>
 
 namespace solar::cli {
 
@@ -21,6 +26,7 @@ struct ScoredFrame {
     int kind = 0;  // 0 none, 1 a fork ahead, 2 an obstacle ahead
     int count = 0;
     std::array<float, 3> valid{};
+    int log = 0;  // the test log it comes from: a pass never spans two
 };
 
 [[nodiscard]] inline bool multimodal(const ScoredFrame& f) {
@@ -65,6 +71,57 @@ struct Score {
     s.fork_valid = share(ok_fork, s.fork);
     s.obstacle_valid = share(ok_obstacle, s.obstacle);
     return s;
+}
+
+// The multimodal frames' passes: each a run of consecutive multimodal frames of one test log,
+// as their indices into `frames`.
+[[nodiscard]] inline std::vector<std::vector<std::size_t>> passes(
+    std::span<const ScoredFrame> frames) {
+    std::vector<std::vector<std::size_t>> out;
+    bool open = false;
+    for (std::size_t i = 0; i < frames.size(); ++i) {
+        if (!multimodal(frames[i])) {
+            open = false;
+            continue;
+        }
+        if (!open || frames[i].log != frames[i - 1].log) out.emplace_back();
+        out.back().push_back(i);
+        open = true;
+    }
+    return out;
+}
+
+struct Interval {
+    double lo = 0, hi = 0;
+};
+
+// A percentile bootstrap over passes: `resamples` draws of as many passes as there are, with
+// replacement, each giving the mean of value_of(frame) over the drawn passes' frames (their
+// pooled share, as score() pools). The central `level` of the draws (0.9: the 5th to the 95th
+// percentile). value_of is 1 or 0 for one method's valid share, or the difference of two
+// methods' (-1, 0, 1) for a paired comparison on the same draws. No passes: {0, 0}.
+template <class ValueOf>
+[[nodiscard]] Interval bootstrap_over_passes(const std::vector<std::vector<std::size_t>>& by_pass,
+                                             ValueOf value_of, int resamples = 2000,
+                                             std::uint64_t seed = 1, double level = 0.9) {
+    if (by_pass.empty() || resamples < 1) return {};
+    std::vector<double> sum(by_pass.size(), 0.0);  // each pass's values summed, once
+    for (std::size_t b = 0; b < by_pass.size(); ++b)
+        for (const std::size_t i : by_pass[b]) sum[b] += value_of(i);
+    std::mt19937_64 rng(seed);
+    std::vector<double> draws(static_cast<std::size_t>(resamples));
+    for (double& d : draws) {
+        double v = 0, n = 0;
+        for (std::size_t k = 0; k < by_pass.size(); ++k) {
+            const std::size_t b = static_cast<std::size_t>(rng() % by_pass.size());
+            v += sum[b], n += static_cast<double>(by_pass[b].size());
+        }
+        d = v / n;
+    }
+    std::sort(draws.begin(), draws.end());
+    const double tail = (1 - level) / 2 * static_cast<double>(resamples - 1);
+    const auto at = [&](double pos) { return draws[static_cast<std::size_t>(std::lround(pos))]; };
+    return {at(tail), at(static_cast<double>(resamples - 1) - tail)};
 }
 
 }  // namespace solar::cli
