@@ -13,7 +13,7 @@ namespace solar::cli {
 struct DatasetOptions {
     std::string out;                             // folder for the logs and dataset.json
     std::vector<std::string> scenarios;          // bundled names or JSON paths
-    double train_s = 45, test_s = 25;            // the person drives this long per log
+    double train_s = 45, test_s = 100;           // the person drives this long per log
     unsigned long long test_seed_offset = 1000;  // test world seed = the scenario's + this
     bool progress = true;
 };
