@@ -105,7 +105,8 @@ Diffs compare(const ImageView& img, int top) {
 // The bounds, three times what this suite measured (q16_16's ulp is 1.5e-5): grey levels
 // within 0.003 for the grid (measured 0.001) and 0.002 for the contrast (6.6e-4), chromaticity
 // and texture within 3e-5 (8.6e-6, 8.4e-6), the thumbnail (0..1) within 5e-5 (1.6e-5), every
-// channel weight (0..1) within 3e-4 (9.2e-5).
+// channel weight (0..1) within 3e-4 (9.2e-5 before the far-tail floor, 1.0e-4 with it: the
+// taper's slope of 2 doubles a difference between the floor and twice it; 2026-12-25).
 void expect_within_bounds(const Diffs& d) {
     EXPECT_LE(d.grid, 0.003);
     EXPECT_LE(d.contrast, 0.002);
