@@ -81,6 +81,11 @@ void check_report(const fs::path& out) {
         EXPECT_TRUE(valid >= 0 && valid <= 1) << name;
         const auto& vi = m["multimodal_valid_interval"];
         EXPECT_TRUE(0 <= vi[0] && vi[0] <= valid && valid <= vi[1] && vi[1] <= 1) << name;
+        if (name != "qhebb") {  // qHebb's lead over it, on the same draws
+            const double lead = m["qhebb_lead_multimodal_valid"];
+            const auto& li = m["qhebb_lead_multimodal_valid_interval"];
+            EXPECT_TRUE(-1 <= li[0] && li[0] <= lead && lead <= li[1] && li[1] <= 1) << name;
+        }
         EXPECT_GT(m["train_s"].get<double>(), 0) << name;
         EXPECT_GT(m["predict_us"].get<double>(), 0) << name;
         EXPECT_GT(m["model_bytes"].get<double>(), 0) << name;
@@ -203,17 +208,47 @@ TEST(PeersScore, TheSharesIntervalIsBootstrappedOverPassesNotFrames) {
     // Four passes drawn: a mean of 0.25 or less has probability 5/16, 0.75 or more 5/16, so
     // the middle half of the draws spans 0.25-0.75 (frames drawn singly would give 0.45-0.55).
     const auto half = solar::cli::bootstrap_over_passes(by_pass, valid_at, 2000, 1, 0.5);
-    EXPECT_DOUBLE_EQ(half.lo, 0.25);
-    EXPECT_DOUBLE_EQ(half.hi, 0.75);
-    // A method right on every frame is sure; the same predictions compared lead by nothing.
+    ASSERT_TRUE(half);
+    EXPECT_DOUBLE_EQ(half->lo, 0.25);
+    EXPECT_DOUBLE_EQ(half->hi, 0.75);
+    // A method right on every frame is sure.
     const auto all = solar::cli::bootstrap_over_passes(by_pass, [](std::size_t) { return 1.; });
-    EXPECT_DOUBLE_EQ(all.lo, 1.0);
-    EXPECT_DOUBLE_EQ(all.hi, 1.0);
-    const auto same = solar::cli::bootstrap_over_passes(
-        by_pass, [&](std::size_t k) { return valid_at(k) - valid_at(k); });
-    EXPECT_DOUBLE_EQ(same.lo, 0.0);
-    EXPECT_DOUBLE_EQ(same.hi, 0.0);
-    EXPECT_DOUBLE_EQ(solar::cli::bootstrap_over_passes({}, valid_at).hi, 0.0);  // no passes
+    ASSERT_TRUE(all);
+    EXPECT_DOUBLE_EQ(all->lo, 1.0);
+    EXPECT_DOUBLE_EQ(all->hi, 1.0);
+    // A paired lead: against another method that also fails the first pass, qHebb is never
+    // behind on a draw (the two methods' own 10th-90th percentiles, 0.25-0.75 and 0-0.5, would
+    // allow -0.25). The lead is a quarter for each time the first pass is drawn: none in 32 %
+    // of the draws, at most once in 74 %, at most twice in 95 %, so its 10th-90th percentiles
+    // are 0 and 0.5.
+    const auto other_at = [&](std::size_t k) {
+        return by_pass[0].front() <= k && k <= by_pass[0].back() ? 0. : valid_at(k);
+    };
+    const auto lead = solar::cli::bootstrap_over_passes(
+        by_pass, [&](std::size_t k) { return valid_at(k) - other_at(k); }, 2000, 1, 0.8);
+    ASSERT_TRUE(lead);
+    EXPECT_DOUBLE_EQ(lead->lo, 0.0);
+    EXPECT_DOUBLE_EQ(lead->hi, 0.5);
+    // No passes, no draws or a level outside 0..1: no interval.
+    EXPECT_FALSE(solar::cli::bootstrap_over_passes({}, valid_at));
+    EXPECT_FALSE(solar::cli::bootstrap_over_passes(by_pass, valid_at, 0));
+    EXPECT_FALSE(solar::cli::bootstrap_over_passes(by_pass, valid_at, 2000, 1, 1.5));
+    EXPECT_FALSE(solar::cli::bootstrap_over_passes(by_pass, valid_at, 2000, 1, -0.1));
+}
+
+// The share of a draw pools its frames, as the score does: a long pass weighs more than a
+// short one.
+TEST(PeersScore, ABootstrapDrawPoolsItsPassesFrames) {
+    // Two passes: 30 frames all right, 10 all wrong. A draw of both, in either order, is 0.75
+    // (the mean of the passes' shares would be 0.5): half the draws, between a quarter of 0s
+    // and a quarter of 1s.
+    std::vector<std::vector<std::size_t>> by_pass(2);
+    for (std::size_t k = 0; k < 40; ++k) by_pass[k < 30 ? 0 : 1].push_back(k);
+    const auto i = solar::cli::bootstrap_over_passes(
+        by_pass, [](std::size_t k) { return k < 30 ? 1. : 0.; }, 2000, 1, 0.4);
+    ASSERT_TRUE(i);
+    EXPECT_DOUBLE_EQ(i->lo, 0.75);
+    EXPECT_DOUBLE_EQ(i->hi, 0.75);
 }
 
 TEST(Peers, BadArgumentsAreRefusedWithAReason) {

@@ -171,7 +171,9 @@ struct Method {
     nlohmann::json params = nlohmann::json::object();
     std::vector<float> pred;  // per sample (test samples only)
     Score score;              // every scenario's test frames pooled
-    Interval valid_interval;  // of score.multimodal_valid, bootstrapped over the passes
+    // Bootstrapped over the test's passes (none without multimodal frames): the interval of
+    // score.multimodal_valid, and of qHebb's share minus this method's on the same draws.
+    std::optional<Interval> valid_interval, qhebb_lead;
     std::vector<std::pair<std::string, Score>> scenarios;  // each scenario's test frames alone
 };
 
@@ -606,7 +608,10 @@ std::vector<CostPoint> cost_curve(const Data& d, const Options& o) {
 
 // ---- Report ---------------------------------------------------------------------------
 
-nlohmann::json method_json(const Method& m) {
+nlohmann::json interval_json(const std::optional<Interval>& i) {
+    return i ? nlohmann::json{i->lo, i->hi} : nlohmann::json();
+}
+nlohmann::json method_json(const Method& m, const Method& qhebb) {
     if (!m.present) return {{"name", m.name}, {"present", false}, {"why", m.absent_why}};
     nlohmann::json scenarios = nlohmann::json::object();
     for (const auto& [name, sc] : m.scenarios)
@@ -614,21 +619,26 @@ nlohmann::json method_json(const Method& m) {
                            {"unimodal_frames", sc.unimodal},
                            {"multimodal_valid", sc.multimodal_valid},
                            {"multimodal_frames", sc.multimodal}};
-    return {{"name", m.name},
-            {"kind", m.kind},
-            {"present", true},
-            {"unimodal_rmse", m.score.unimodal_rmse},
-            {"multimodal_valid", m.score.multimodal_valid},
-            {"multimodal_valid_interval", {m.valid_interval.lo, m.valid_interval.hi}},
-            {"fork_valid", m.score.fork_valid},
-            {"obstacle_valid", m.score.obstacle_valid},
-            {"train_s", m.train_s},
-            {"train_per_sample_us", m.train_per_sample_us},
-            {"frame_us", m.frame_us},
-            {"predict_us", m.predict_us},
-            {"model_bytes", m.model_bytes},
-            {"scenarios", scenarios},
-            {"params", m.params}};
+    return {
+        {"name", m.name},
+        {"kind", m.kind},
+        {"present", true},
+        {"unimodal_rmse", m.score.unimodal_rmse},
+        {"multimodal_valid", m.score.multimodal_valid},
+        {"multimodal_valid_interval", interval_json(m.valid_interval)},
+        {"qhebb_lead_multimodal_valid",
+         &m == &qhebb ? nlohmann::json()
+                      : nlohmann::json(qhebb.score.multimodal_valid - m.score.multimodal_valid)},
+        {"qhebb_lead_multimodal_valid_interval", interval_json(m.qhebb_lead)},
+        {"fork_valid", m.score.fork_valid},
+        {"obstacle_valid", m.score.obstacle_valid},
+        {"train_s", m.train_s},
+        {"train_per_sample_us", m.train_per_sample_us},
+        {"frame_us", m.frame_us},
+        {"predict_us", m.predict_us},
+        {"model_bytes", m.model_bytes},
+        {"scenarios", scenarios},
+        {"params", m.params}};
 }
 
 void write_plots(const std::string& out, const std::vector<Method>& methods,
@@ -688,23 +698,31 @@ std::string markdown(const nlohmann::json& j) {
               j["dataset"]["test_multimodal_passes"].get<std::size_t>(),
               j["dataset"]["test_segment_frames"].get<std::size_t>(),
               j["dataset"]["test_unimodal_frames"].get<std::size_t>())
-       << "| method | kind | unimodal RMSE | multimodal valid | fork | obstacle | training | "
-          "per training frame (µs) | predict (µs) | model bytes |\n"
-       << "|---|---|---|---|---|---|---|---|---|---|\n";
+       << "| method | kind | unimodal RMSE | multimodal valid | qHebb's lead | fork | obstacle | "
+          "training | per training frame (µs) | predict (µs) | model bytes |\n"
+       << "|---|---|---|---|---|---|---|---|---|---|---|\n";
+    // A figure and its interval ("–" where there is none).
+    const auto with_interval = [](const nlohmann::json& v, const nlohmann::json& i) {
+        if (v.is_null()) return std::string("–");
+        if (i.is_null()) return fmt::format("{:.3f}", v.get<double>());
+        return fmt::format("{:.3f} ({:.3f} to {:.3f})", v.get<double>(), i[0].get<double>(),
+                           i[1].get<double>());
+    };
     for (const auto& m : j["methods"]) {
         if (!m["present"].get<bool>()) {
-            md << fmt::format("| {} | absent: {} | | | | | | | | |\n", m["name"].get<std::string>(),
-                              m["why"].get<std::string>());
+            md << fmt::format("| {} | absent: {} | | | | | | | | | |\n",
+                              m["name"].get<std::string>(), m["why"].get<std::string>());
             continue;
         }
         md << fmt::format(
-            "| {} | {} | {:.3f} | {:.3f} ({:.3f}–{:.3f}) | {:.3f} | {:.3f} | {:.2f} s | {} | "
-            "{:.0f} | {} |\n",
+            "| {} | {} | {:.3f} | {} | {} | {:.3f} | {:.3f} | {:.2f} s | {} | {:.0f} | {} |\n",
             m["name"].get<std::string>(), m["kind"].get<std::string>(),
-            m["unimodal_rmse"].get<double>(), m["multimodal_valid"].get<double>(),
-            m["multimodal_valid_interval"][0].get<double>(),
-            m["multimodal_valid_interval"][1].get<double>(), m["fork_valid"].get<double>(),
-            m["obstacle_valid"].get<double>(), m["train_s"].get<double>(),
+            m["unimodal_rmse"].get<double>(),
+            with_interval(m["multimodal_valid"], m["multimodal_valid_interval"]),
+            with_interval(m["qhebb_lead_multimodal_valid"],
+                          m["qhebb_lead_multimodal_valid_interval"]),
+            m["fork_valid"].get<double>(), m["obstacle_valid"].get<double>(),
+            m["train_s"].get<double>(),
             m["kind"] == "online" ? fmt::format("{:.0f}", m["frame_us"].get<double>())
                                   : std::string("–"),
             m["predict_us"].get<double>(), m["model_bytes"].get<std::size_t>());
@@ -856,16 +874,21 @@ int run_peers(const Options& o) {
     const std::vector<CostPoint> curve = cost_curve(d, o);
 
     // How sure the multimodal shares are: the test's passes, each method's share and qHebb's
-    // lead over the best peer bootstrapped over them (the same draws for every method).
+    // lead over it bootstrapped over them (the same draws for every method).
     const std::vector<ScoredFrame> test_frames = scored_frames(d, d.test);
     const auto test_passes = passes(test_frames);
     const auto valid_at = [&](const Method& m, std::size_t k) {
         return valid(test_frames[k], m.pred[d.test[k]]) ? 1.0 : 0.0;
     };
-    for (Method& m : methods)
-        if (m.present)
-            m.valid_interval =
-                bootstrap_over_passes(test_passes, [&](std::size_t k) { return valid_at(m, k); });
+    for (Method& m : methods) {
+        if (!m.present) continue;
+        m.valid_interval =
+            bootstrap_over_passes(test_passes, [&](std::size_t k) { return valid_at(m, k); });
+        if (&m != &methods.front())
+            m.qhebb_lead = bootstrap_over_passes(test_passes, [&](std::size_t k) {
+                return valid_at(methods.front(), k) - valid_at(m, k);
+            });
+    }
 
     const Method& q = methods.front();
     const Method* best_valid = nullptr;
@@ -878,11 +901,6 @@ int run_peers(const Options& o) {
         if (!best_rmse || m.score.unimodal_rmse < best_rmse->score.unimodal_rmse) best_rmse = &m;
         if (m.name == "cnn_online") cnn_online = &m;
     }
-    const Interval lead =
-        best_valid ? bootstrap_over_passes(
-                         test_passes,
-                         [&](std::size_t k) { return valid_at(q, k) - valid_at(*best_valid, k); })
-                   : Interval{};
     std::size_t segment = 0;
     for (const std::size_t i : d.test) segment += d.samples[i].kind != 0 ? 1U : 0U;
     nlohmann::json j = {
@@ -908,10 +926,11 @@ int run_peers(const Options& o) {
         {"qhebb_multimodal_valid", q.score.multimodal_valid},
         {"best_peer_multimodal_valid", best_valid ? best_valid->score.multimodal_valid : 0.0},
         {"best_peer_multimodal", best_valid ? best_valid->name : ""},
-        {"qhebb_multimodal_valid_interval", {q.valid_interval.lo, q.valid_interval.hi}},
+        {"qhebb_multimodal_valid_interval", interval_json(q.valid_interval)},
         {"qhebb_lead_multimodal_valid",
          best_valid ? q.score.multimodal_valid - best_valid->score.multimodal_valid : 0.0},
-        {"qhebb_lead_multimodal_valid_interval", {lead.lo, lead.hi}},
+        {"qhebb_lead_multimodal_valid_interval",
+         best_valid ? interval_json(best_valid->qhebb_lead) : nlohmann::json()},
         {"qhebb_unimodal_rmse", q.score.unimodal_rmse},
         {"best_peer_unimodal_rmse", best_rmse ? best_rmse->score.unimodal_rmse : 0.0},
         {"best_peer_unimodal", best_rmse ? best_rmse->name : ""},
@@ -926,7 +945,7 @@ int run_peers(const Options& o) {
         {"unimodal_rmse_within_20pct_of_best_peer",
          !best_rmse || q.score.unimodal_rmse <= 1.2 * best_rmse->score.unimodal_rmse},
         {"update_bandwidth_ratio_ge_0.3", bandwidth_ratio >= 0.3}};
-    for (const Method& m : methods) j["methods"].push_back(method_json(m));
+    for (const Method& m : methods) j["methods"].push_back(method_json(m, q));
     for (const CostPoint& p : curve)
         j["cost_curve"].push_back({{"method", p.method},
                                    {"n", p.n},

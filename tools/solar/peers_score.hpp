@@ -3,8 +3,9 @@
 // person's stick. A frame is multimodal where its right values part by more than twice that,
 // so that their average is right for none; a marked frame whose values lie closer (the fork
 // still ahead of the pursuit point, an obstacle with room on one side only) is scored unimodal.
-// The multimodal frames come in passes (a fork approach, an obstacle pass: tens of frames that
-// succeed or fail together), so their share's uncertainty is bootstrapped over passes.
+// The multimodal frames come in passes (a fork approach, an obstacle pass: a few to some 80
+// frames that succeed or fail together), so their share's uncertainty is bootstrapped over
+// passes.
 #pragma once
 
 #include <algorithm>
@@ -12,6 +13,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <random>
 #include <span>
 #include <vector>
@@ -99,12 +101,13 @@ struct Interval {
 // replacement, each giving the mean of value_of(frame) over the drawn passes' frames (their
 // pooled share, as score() pools). The central `level` of the draws (0.9: the 5th to the 95th
 // percentile). value_of is 1 or 0 for one method's valid share, or the difference of two
-// methods' (-1, 0, 1) for a paired comparison on the same draws. No passes: {0, 0}.
+// methods' (-1, 0, 1) for a paired comparison on the same draws (the same seed and passes give
+// the same draws). None without passes, without resamples or for a level outside 0..1.
 template <class ValueOf>
-[[nodiscard]] Interval bootstrap_over_passes(const std::vector<std::vector<std::size_t>>& by_pass,
-                                             ValueOf value_of, int resamples = 2000,
-                                             std::uint64_t seed = 1, double level = 0.9) {
-    if (by_pass.empty() || resamples < 1) return {};
+[[nodiscard]] std::optional<Interval> bootstrap_over_passes(
+    const std::vector<std::vector<std::size_t>>& by_pass, ValueOf value_of, int resamples = 2000,
+    std::uint64_t seed = 1, double level = 0.9) {
+    if (by_pass.empty() || resamples < 1 || !(level >= 0 && level <= 1)) return std::nullopt;
     std::vector<double> sum(by_pass.size(), 0.0);  // each pass's values summed, once
     for (std::size_t b = 0; b < by_pass.size(); ++b)
         for (const std::size_t i : by_pass[b]) sum[b] += value_of(i);
@@ -121,7 +124,7 @@ template <class ValueOf>
     std::sort(draws.begin(), draws.end());
     const double tail = (1 - level) / 2 * static_cast<double>(resamples - 1);
     const auto at = [&](double pos) { return draws[static_cast<std::size_t>(std::lround(pos))]; };
-    return {at(tail), at(static_cast<double>(resamples - 1) - tail)};
+    return Interval{at(tail), at(static_cast<double>(resamples - 1) - tail)};
 }
 
 }  // namespace solar::cli
